@@ -1,0 +1,493 @@
+"""Plain-numpy O(N^2) brute-force references for the formulas of docs/physics.md.
+
+Written independently of warpsph's Warp kernels (this module imports neither warp nor
+warpsph).  Everything is float64 and meant for small N (a few hundred particles): every
+function builds dense (N, N) / (N, N, 3) pair arrays.
+
+Conventions (docs/physics.md):
+  * positions x and velocities v are (N, 3) arrays; in 2D (dim=2) z = 0;
+  * kind is an (N,) int array with FLUID=0, WALL=1, ENTRY=2, EXIT=3, INACTIVE=4;
+    inactive particles are never neighbours and get zero rates;
+  * periodic_x is None or (x_min, L_x): x_ij uses the minimum image along x,
+    x_ij -= L_x round(x_ij / L_x), and positions are wrapped into [x_min, x_min + L_x);
+  * x_ij = x_i - x_j, v_ij = v_i - v_j, grad_i W_ij = dW/dr(r_ij) x_ij / r_ij (0 at r = 0);
+  * the kernels vanish for r >= support (the Gaussian is truncated at 3h without
+    renormalisation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+FLUID, WALL, ENTRY, EXIT, INACTIVE = 0, 1, 2, 3, 4
+
+KERNELS = ("gaussian", "cubic_spline", "wendland_c2")
+
+
+# --------------------------------------------------------------------------- kernels
+def support_radius(h, name="gaussian"):
+    """Support radius: 3h for the Gaussian, 2h for the cubic spline and Wendland C2."""
+    if name == "gaussian":
+        return 3.0 * h
+    if name in ("cubic_spline", "wendland_c2"):
+        return 2.0 * h
+    raise ValueError(f"unknown kernel {name!r}")
+
+
+def _factor(h, name, dim):
+    if dim not in (2, 3):
+        raise ValueError("dim must be 2 or 3")
+    if name == "gaussian":
+        return 1.0 / (math.pi * h**2) if dim == 2 else 1.0 / (math.pi**1.5 * h**3)
+    if name == "cubic_spline":
+        return 10.0 / (7.0 * math.pi * h**2) if dim == 2 else 1.0 / (math.pi * h**3)
+    if name == "wendland_c2":
+        return 7.0 / (4.0 * math.pi * h**2) if dim == 2 else 21.0 / (16.0 * math.pi * h**3)
+    raise ValueError(f"unknown kernel {name!r}")
+
+
+def kernel_w(r, h, name="gaussian", dim=2):
+    """W(r, h) per the table of docs/physics.md; 0 for r >= support."""
+    r = np.asarray(r, dtype=np.float64)
+    a = _factor(h, name, dim)
+    q = r / h
+    if name == "gaussian":
+        w = a * np.exp(-q * q)
+        return np.where(q < 3.0, w, 0.0)
+    if name == "cubic_spline":
+        inner = a * (1.0 - 1.5 * q**2 + 0.75 * q**3)
+        outer = a * 0.25 * (2.0 - q) ** 3
+        return np.where(q < 1.0, inner, np.where(q < 2.0, outer, 0.0))
+    if name == "wendland_c2":
+        w = a * (1.0 - 0.5 * q) ** 4 * (2.0 * q + 1.0)
+        return np.where(q < 2.0, w, 0.0)
+    raise ValueError(f"unknown kernel {name!r}")
+
+
+def kernel_dwdr(r, h, name="gaussian", dim=2):
+    """dW/dr(r, h); 0 for r >= support."""
+    r = np.asarray(r, dtype=np.float64)
+    a = _factor(h, name, dim)
+    q = r / h
+    if name == "gaussian":
+        d = a * (-2.0 * q) * np.exp(-q * q) / h
+        return np.where(q < 3.0, d, 0.0)
+    if name == "cubic_spline":
+        inner = a * (-3.0 * q + 2.25 * q**2) / h
+        outer = -0.75 * a * (2.0 - q) ** 2 / h
+        return np.where(q < 1.0, inner, np.where(q < 2.0, outer, 0.0))
+    if name == "wendland_c2":
+        # d/dq [(1-q/2)^4 (2q+1)] = -5 q (1-q/2)^3
+        d = -5.0 * a * q * (1.0 - 0.5 * q) ** 3 / h
+        return np.where(q < 2.0, d, 0.0)
+    raise ValueError(f"unknown kernel {name!r}")
+
+
+# --------------------------------------------------------------------------- pairs
+def min_image(d, periodic_x):
+    """Apply the minimum image along x to an array of difference vectors (..., 3)."""
+    d = np.array(d, dtype=np.float64, copy=True)
+    if periodic_x is not None:
+        lx = float(periodic_x[1])
+        d[..., 0] -= lx * np.round(d[..., 0] / lx)
+    return d
+
+
+def wrap_positions(x, periodic_x):
+    """Wrap x-coordinates into [x_min, x_min + L_x)."""
+    x = np.array(x, dtype=np.float64, copy=True)
+    if periodic_x is not None:
+        x0, lx = float(periodic_x[0]), float(periodic_x[1])
+        w = np.mod(x[:, 0] - x0, lx)
+        w = np.where(w >= lx, w - lx, w)  # np.mod(-tiny, L) can round to L
+        x[:, 0] = x0 + w
+    return x
+
+
+def pair_vectors(x, periodic_x=None):
+    """xij[i, j] = x_i - x_j (minimum image), r[i, j] = |xij|."""
+    x = np.asarray(x, dtype=np.float64)
+    xij = min_image(x[:, None, :] - x[None, :, :], periodic_x)
+    r = np.sqrt(np.sum(xij * xij, axis=-1))
+    return xij, r
+
+
+def _active_mask(kind, n):
+    if kind is None:
+        return np.ones(n, dtype=bool)
+    return np.asarray(kind) != INACTIVE
+
+
+def _pair_mask(kind, n):
+    """mask[i, j]: both active and i != j."""
+    act = _active_mask(kind, n)
+    m = act[:, None] & act[None, :]
+    np.fill_diagonal(m, False)
+    return m
+
+
+def w_matrix(x, h, name="gaussian", dim=2, periodic_x=None, kind=None):
+    """W_ij as (N, N) (W_ii = W(0) kept); rows/columns of inactive particles zeroed."""
+    _, r = pair_vectors(x, periodic_x)
+    w = kernel_w(r, h, name, dim)
+    act = _active_mask(kind, len(x))
+    return w * (act[:, None] & act[None, :])
+
+
+def grad_w(x, h, name="gaussian", dim=2, periodic_x=None, kind=None):
+    """grad_i W_ij as (N, N, 3); zero on the diagonal, beyond support and for inactive."""
+    xij, r = pair_vectors(x, periodic_x)
+    n = len(x)
+    mask = _pair_mask(kind, n) & (r > 0.0)
+    dw = kernel_dwdr(r, h, name, dim)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fac = np.where(mask, dw / np.where(r > 0.0, r, 1.0), 0.0)
+    return fac[:, :, None] * xij
+
+
+# --------------------------------------------------------------------------- models
+def pressure(drho, rho0, K):
+    """Eq. 7: p = K (1 - rho0/rho) = K drho / (rho0 + drho)."""
+    drho = np.asarray(drho, dtype=np.float64)
+    return K * drho / (rho0 + drho)
+
+
+def wall_velocity(x, v, kind, v_wall, h, name="gaussian", dim=2, periodic_x=None,
+                  mode="extrapolated"):
+    """Velocities with the WALL rows replaced by the dummy-velocity model.
+
+    prescribed:   v_i = v_wall,i
+    extrapolated: v_i = 2 v_wall,i - vt_i, vt_i = sum_{j not wall} v_j W_ij / sum W_ij over
+                  fluid/entry/exit neighbours in the support; v_wall,i if none.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    v = np.array(v, dtype=np.float64, copy=True)
+    kind = np.asarray(kind)
+    n = len(x)
+    v_wall = np.broadcast_to(np.asarray(v_wall, dtype=np.float64), (n, 3))
+    wall = kind == WALL
+    if mode == "prescribed":
+        v[wall] = v_wall[wall]
+        return v
+    if mode != "extrapolated":
+        raise ValueError(f"unknown wall mode {mode!r}")
+    _, r = pair_vectors(x, periodic_x)
+    w = kernel_w(r, h, name, dim)
+    src = (kind != WALL) & (kind != INACTIVE)
+    w = w * src[None, :]
+    den = w.sum(axis=1)
+    num = w @ np.asarray(v, dtype=np.float64)
+    has = den > 0.0
+    vt = np.zeros_like(v)
+    vt[has] = num[has] / den[has][:, None]
+    new = np.where(has[:, None], 2.0 * v_wall - vt, v_wall)
+    v[wall] = new[wall]
+    return v
+
+
+def density_rate(x, v, m, kind, h, name="gaussian", dim=2, periodic_x=None):
+    """Eq. 8: drho_i/dt = sum_j m_j v_ij . grad_i W_ij, for every non-inactive i."""
+    v = np.asarray(v, dtype=np.float64)
+    m = np.asarray(m, dtype=np.float64)
+    g = grad_w(x, h, name, dim, periodic_x, kind)
+    vij = v[:, None, :] - v[None, :, :]
+    rate = np.einsum("j,ijk,ijk->i", m, vij, g)
+    rate[~_active_mask(kind, len(x))] = 0.0
+    return rate
+
+
+def strain_rate(x, v, m, rho, kind, h, name="gaussian", dim=2, periodic_x=None):
+    """Eq. 10 as (N, 3, 3), for every non-inactive particle (zero rows for inactive).
+
+    eps^ab = sum_j (m_j/rho_j)[v_ji^b d_a W + v_ji^a d_b W] - 2/3 delta^ab sum_j (m_j/rho_j) v_ji.grad W
+    In 2D the z-gradient is zero, so eps_xz = eps_yz = 0 and eps_zz = -(2/3) div, the same formula
+    applied to the (2, 2) entry; only the upper 2x2 block enters the 2D momentum equation.
+    """
+    v = np.asarray(v, dtype=np.float64)
+    vol = np.asarray(m, dtype=np.float64) / np.asarray(rho, dtype=np.float64)
+    g = grad_w(x, h, name, dim, periodic_x, kind)
+    vji = v[None, :, :] - v[:, None, :]
+    t = np.einsum("j,ija,ijb->iab", vol, g, vji)  # t[a, b] = sum vol g^a v^b
+    div = np.einsum("j,ijk,ijk->i", vol, vji, g)
+    eps = t + np.transpose(t, (0, 2, 1)) - (2.0 / 3.0) * div[:, None, None] * np.eye(3)
+    eps[~_active_mask(kind, len(x))] = 0.0
+    return eps
+
+
+def acceleration(x, v, m, rho, p, kind, mu, h, name="gaussian", dim=2, periodic_x=None,
+                 viscosity="morris", eps=None, body_force=(0.0, 0.0, 0.0), D=0.0,
+                 r0=None, n1=12, n2=4):
+    """Eq. 9 for fluid particles (zero rows for every other kind).
+
+    a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + visc_i + F
+          + sum_{j wall, r_ij < r0} D[(r0/r)^n1 - (r0/r)^n2] x_ij / r^2
+    viscosity "morris": visc_i = sum_j m_j (mu_i+mu_j)(x_ij.grad_i W_ij)/(rho_i rho_j (r^2+0.01h^2)) v_ij
+    viscosity "strain": visc_i^a = sum_j m_j (mu_i eps_i^ab/rho_i^2 + mu_j eps_j^ab/rho_j^2) d_b W_ij
+    mu may be a scalar or an (N,) array.  eps (strain scheme) is computed if not given.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    m = np.asarray(m, dtype=np.float64)
+    rho = np.asarray(rho, dtype=np.float64)
+    p = np.asarray(p, dtype=np.float64)
+    kind = np.asarray(kind)
+    n = len(x)
+    mu = np.broadcast_to(np.asarray(mu, dtype=np.float64), (n,))
+    xij, r = pair_vectors(x, periodic_x)
+    g = grad_w(x, h, name, dim, periodic_x, kind)
+
+    # pressure
+    pr = p / rho**2
+    acc = -np.einsum("j,ij,ijk->ik", m, pr[:, None] + pr[None, :], g)
+
+    # viscosity
+    if viscosity == "morris":
+        vij = v[:, None, :] - v[None, :, :]
+        xg = np.sum(xij * g, axis=-1)
+        coef = (m[None, :] * (mu[:, None] + mu[None, :]) * xg
+                / (rho[:, None] * rho[None, :] * (r**2 + 0.01 * h**2)))
+        acc += np.einsum("ij,ijk->ik", coef, vij)
+    elif viscosity == "strain":
+        if eps is None:
+            eps = strain_rate(x, v, m, rho, kind, h, name, dim, periodic_x)
+        s = (mu / rho**2)[:, None, None] * eps  # (N, 3, 3)
+        acc += np.einsum("j,ijab,ijb->ia", m, s[:, None, :, :] + s[None, :, :, :], g)
+    else:
+        raise ValueError(f"unknown viscosity scheme {viscosity!r}")
+
+    acc += np.asarray(body_force, dtype=np.float64)[None, :]
+
+    # repulsive wall force (per unit mass), fluid i, wall j, r < r0
+    if D != 0.0:
+        if r0 is None:
+            raise ValueError("r0 (the initial spacing) is needed for the wall force")
+        wallj = (kind == WALL)[None, :] & (r < r0) & (r > 0.0)
+        rs = np.where(wallj, r, r0)
+        f = np.where(wallj, D * ((r0 / rs) ** n1 - (r0 / rs) ** n2) / rs**2, 0.0)
+        acc += np.einsum("ij,ijk->ik", f, xij)
+
+    acc[kind != FLUID] = 0.0
+    return acc
+
+
+def time_step(acc_max, h, nu, c0):
+    """min(0.25 sqrt(h/|a|max) (eq. 13), 0.125 h^2/nu (eq. 14), 0.25 h/c0)."""
+    lim = [math.inf, math.inf, math.inf]
+    if acc_max > 0.0:
+        lim[0] = 0.25 * math.sqrt(h / acc_max)
+    if nu > 0.0:
+        lim[1] = 0.125 * h * h / nu
+    if c0 > 0.0:
+        lim[2] = 0.25 * h / c0
+    return min(lim)
+
+
+# --------------------------------------------------------------------------- stepping
+@dataclass
+class State:
+    x: np.ndarray       # (N, 3)
+    v: np.ndarray       # (N, 3)
+    drho: np.ndarray    # (N,) rho - rho0
+    m: np.ndarray       # (N,)
+    kind: np.ndarray    # (N,) int
+    v_wall: np.ndarray  # (N, 3) prescribed wall velocity (zero for non-walls)
+    time: float = 0.0
+
+    def copy(self):
+        return State(self.x.copy(), self.v.copy(), self.drho.copy(), self.m.copy(),
+                     self.kind.copy(), self.v_wall.copy(), self.time)
+
+
+@dataclass
+class Params:
+    rho0: float
+    mu: float
+    K: float
+    h: float
+    c0: float
+    kernel: str = "gaussian"
+    dim: int = 2
+    periodic_x: tuple | None = None
+    body_force: tuple = (0.0, 0.0, 0.0)
+    D: float = 0.0
+    r0: float | None = None
+    n1: int = 12
+    n2: int = 4
+    viscosity: str = "morris"
+    wall_mode: str = "extrapolated"
+    dt: float | None = None  # fixed dt, or None for the adaptive one
+
+    @property
+    def nu(self):
+        return self.mu / self.rho0
+
+
+def rates(state: State, params: Params, v=None, x=None, drho=None):
+    """Wall velocities, then (acceleration, density rate) at the given stage.
+
+    Returns (v_with_walls, acc, drho_dt).
+    """
+    P = params
+    x = state.x if x is None else x
+    v = state.v if v is None else v
+    drho = state.drho if drho is None else drho
+    v = wall_velocity(x, v, state.kind, state.v_wall, P.h, P.kernel, P.dim, P.periodic_x,
+                      P.wall_mode)
+    rho = P.rho0 + drho
+    p = pressure(drho, P.rho0, P.K)
+    acc = acceleration(x, v, state.m, rho, p, state.kind, P.mu, P.h, P.kernel, P.dim,
+                       P.periodic_x, viscosity=P.viscosity, body_force=P.body_force,
+                       D=P.D, r0=P.r0, n1=P.n1, n2=P.n2)
+    dr = density_rate(x, v, state.m, state.kind, P.h, P.kernel, P.dim, P.periodic_x)
+    return v, acc, dr
+
+
+def pc_step(state: State, params: Params):
+    """One predictor-corrector step (Monaghan 1994) per docs/physics.md.
+
+    Fluid particles integrate x, v and drho; WALL particles integrate drho only (fixed
+    position, velocity from the wall model, stored as set at the predicted stage);
+    ENTRY/EXIT/INACTIVE particles are left unchanged (the spec gives them no update).
+    Returns (new_state, dt).
+    """
+    P = params
+    kind = state.kind
+    fl = (kind == FLUID)[:, None]
+    dens = (kind == FLUID) | (kind == WALL)
+
+    # 1. rates at n, dt from a^n
+    vn, an, rn = rates(state, P)
+    if P.dt is not None:
+        dt = float(P.dt)
+    else:
+        amax = float(np.max(np.linalg.norm(an[kind == FLUID], axis=1), initial=0.0))
+        dt = time_step(amax, P.h, P.nu, P.c0)
+    h2 = 0.5 * dt
+    xn, drn = state.x, state.drho
+
+    # 2. predictor
+    xs = wrap_positions(np.where(fl, xn + h2 * vn, xn), P.periodic_x)
+    vs = np.where(fl, vn + h2 * an, vn)
+    drs = np.where(dens, drn + h2 * rn, drn)
+
+    # 3. rates at the predicted state
+    vs, a_s, r_s = rates(state, P, v=vs, x=xs, drho=drs)
+
+    # 4. corrector
+    vc = np.where(fl, vn + h2 * a_s, vs)
+    drc = np.where(dens, drn + h2 * r_s, drn)
+    xc = np.where(fl, xn + h2 * vc, xn)
+
+    # 5. extrapolation to n+1
+    v1 = np.where(fl, 2.0 * vc - vn, vs)
+    dr1 = np.where(dens, 2.0 * drc - drn, drn)
+    x1 = wrap_positions(np.where(fl, 2.0 * xc - xn, xn), P.periodic_x)
+    new = State(x1, v1, dr1, state.m.copy(), kind.copy(), state.v_wall.copy(),
+                state.time + dt)
+    return new, dt
+
+
+# --------------------------------------------------------------------------- probes
+def profile(x, v, m, rho, kind, h, name="gaussian", dim=2, periodic_x=None,
+            x_probe=0.0, y_samples=()):
+    """u(y_k) = sum_{j fluid} (m_j/rho_j) u_j W / sum_{j fluid} (m_j/rho_j) W at (x_probe, y_k)."""
+    x = np.asarray(x, dtype=np.float64)
+    y_samples = np.asarray(y_samples, dtype=np.float64)
+    fl = np.asarray(kind) == FLUID
+    probes = np.zeros((len(y_samples), 3))
+    probes[:, 0] = x_probe
+    probes[:, 1] = y_samples
+    d = min_image(probes[:, None, :] - x[None, fl, :], periodic_x)
+    w = kernel_w(np.sqrt(np.sum(d * d, axis=-1)), h, name, dim)
+    vol = (np.asarray(m, dtype=np.float64) / np.asarray(rho, dtype=np.float64))[fl]
+    den = w @ vol
+    num = w @ (vol * np.asarray(v, dtype=np.float64)[fl, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(den > 0.0, num / np.where(den > 0.0, den, 1.0), 0.0)
+
+
+# --------------------------------------------------------------------------- builder
+@dataclass
+class Channel:
+    x: np.ndarray
+    kind: np.ndarray
+    m: np.ndarray
+    dx: float
+    h: float
+    periodic_x: tuple
+    n_layers: int
+    gap: float
+    kernel: str
+    rho0: float
+
+
+def channel(n_across, n_along, gap, n_layers=None, h_factor=1.1, kernel="gaussian",
+            rho0=1000.0):
+    """Periodic plane channel: fluid rows at y = (k+0.5)dx, k < n_across, x = (i+0.5)dx,
+    i < n_along, dx = gap/n_across, L_x = n_along dx; n_layers (default ceil(support/dx))
+    rows of WALL dummies at y = -(k+0.5)dx and gap + (k+0.5)dx; m = rho0 dx^2.
+    Order: fluid first (row by row in y), then the lower walls, then the upper walls.
+    """
+    dx = gap / n_across
+    h = h_factor * dx
+    if n_layers is None:
+        n_layers = int(math.ceil(support_radius(h, kernel) / dx - 1e-12))
+    xs = (np.arange(n_along) + 0.5) * dx
+    ys_f = (np.arange(n_across) + 0.5) * dx
+    ys_lo = -(np.arange(n_layers) + 0.5) * dx
+    ys_hi = gap + (np.arange(n_layers) + 0.5) * dx
+
+    def rows(ys):
+        yy, xx = np.meshgrid(ys, xs, indexing="ij")
+        return np.stack([xx.ravel(), yy.ravel(), np.zeros(xx.size)], axis=1)
+
+    pf, plo, phi = rows(ys_f), rows(ys_lo), rows(ys_hi)
+    x = np.concatenate([pf, plo, phi])
+    kind = np.concatenate([np.full(len(pf), FLUID), np.full(len(plo) + len(phi), WALL)])
+    m = np.full(len(x), rho0 * dx * dx)
+    return Channel(x, kind.astype(np.int32), m, dx, h, (0.0, n_along * dx), n_layers, gap,
+                   kernel, rho0)
+
+
+def morris_c0(F, gap, nu, delta=0.01):
+    """c0 from Morris et al. (1997): c0^2 = max(V^2, nu V/L, F L)/delta, V = F L^2/(8 nu)."""
+    V = F * gap * gap / (8.0 * nu)
+    return math.sqrt(max(V * V, nu * V / gap, F * gap) / delta), V
+
+
+def poiseuille_state_params(n_across, n_along, gap=1e-3, body_force=2e-4, nu=1e-6,
+                            rho0=1000.0, h_factor=1.1, kernel="gaussian",
+                            viscosity="morris", wall_mode="extrapolated", dt=None):
+    """Fluid at rest between walls at rest, with the Morris-criteria defaults."""
+    ch = channel(n_across, n_along, gap, h_factor=h_factor, kernel=kernel, rho0=rho0)
+    c0, V = morris_c0(body_force, gap, nu)
+    n = len(ch.x)
+    st = State(ch.x.copy(), np.zeros((n, 3)), np.zeros(n), ch.m.copy(), ch.kind.copy(),
+               np.zeros((n, 3)))
+    pa = Params(rho0=rho0, mu=nu * rho0, K=rho0 * c0 * c0, h=ch.h, c0=c0, kernel=kernel,
+                dim=2, periodic_x=ch.periodic_x, body_force=(body_force, 0.0, 0.0),
+                D=V * V, r0=ch.dx, viscosity=viscosity, wall_mode=wall_mode, dt=dt)
+    return st, pa, ch
+
+
+def morris_series(y, t, F, L, nu, n_terms=200):
+    """Startup Poiseuille flow (Morris et al. 1997)."""
+    y = np.asarray(y, dtype=np.float64)
+    u = F / (2.0 * nu) * y * (L - y)
+    for n in range(n_terms):
+        k = 2 * n + 1
+        u = u - (4.0 * F * L * L / (nu * math.pi**3 * k**3) * np.sin(math.pi * y * k / L)
+                 * math.exp(-k * k * math.pi**2 * nu * t / (L * L)))
+    return u
+
+
+__all__ = [
+    "FLUID", "WALL", "ENTRY", "EXIT", "INACTIVE", "KERNELS", "support_radius", "kernel_w",
+    "kernel_dwdr", "min_image", "wrap_positions", "pair_vectors", "w_matrix", "grad_w",
+    "pressure", "wall_velocity", "density_rate", "strain_rate", "acceleration", "time_step",
+    "State", "Params", "rates", "pc_step", "profile", "Channel", "channel", "morris_c0",
+    "poiseuille_state_params", "morris_series", "replace",
+]
