@@ -1,0 +1,411 @@
+"""Stream SPH particle frames into one OpenUSD point-cache stage per run.
+
+A *frame* is a plain dict of numpy arrays (the writers never see Warp)::
+
+    {"time": float,            # simulated time (s)
+     "position": (N, 3) float, # m  ((N, 2) accepted: z = 0 is added)
+     "velocity": (N, 3) float, # m/s ((N, 2) accepted)
+     "density":  (N,) float,   # kg/m^3
+     "pressure": (N,) float,   # Pa
+     "kind":     (N,) int}     # FLUID=0, WALL=1, ENTRY=2, EXIT=3, INACTIVE=4
+
+Layout of the stage written by :class:`UsdPointCacheWriter`::
+
+    /World                      Xform, default prim; attribute
+                                ``warpsph:time`` (double, s) sampled per frame
+    /World/fluid, /wall, ...    UsdGeom.Points, one per kind that occurs
+        points       point3f[]  sampled per frame (m)
+        velocities   vector3f[] sampled per frame (m/s)
+        widths       float[]    constant interpolation, default value = dx (m)
+        primvars:density   float[] vertex, per frame (kg/m^3)
+        primvars:pressure  float[] vertex, per frame (Pa)
+        primvars:speed     float[] vertex, per frame, |velocity| (m/s)
+        extent                  per frame
+
+Time codes: **time code = frame index** (0, 1, 2, ...), so start/end time codes
+are ``0`` and ``n_frames - 1`` and every frame is an integer code that viewers
+step through. ``timeCodesPerSecond`` (and ``framesPerSecond``) is the value
+given to the writer, or else ``1 / mean output interval`` of the frames written
+so far, so ``(code - 0) / timeCodesPerSecond`` is the simulated time since the
+first frame for uniformly spaced output, and velocities (m/s) agree with point
+motion per time code (what velocity-aware motion blur assumes). The exact
+simulated time of each frame is the ``/World.warpsph:time`` sample.
+
+Stage metadata: ``metersPerUnit = 1``, up axis Y (the 2D domain lies in the
+z = 0 plane). The run's parameters are in the root layer's
+``customLayerData["params"]`` (lists become typed arrays: USD's binary format
+cannot store untyped lists; mixed lists are stored as JSON strings); writer
+information is in ``customLayerData["warpsph"]``.
+
+INACTIVE particles are never written; particle counts per kind may change
+between frames (a kind absent in a frame gets empty arrays for that frame).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+__all__ = [
+    "FLUID",
+    "WALL",
+    "ENTRY",
+    "EXIT",
+    "INACTIVE",
+    "KIND_NAMES",
+    "UsdPointCacheWriter",
+    "read_point_cache",
+    "validate_frame",
+]
+
+# Mirror of the solver's ParticleKind IntEnum (kept local so this module imports
+# without Warp or the rest of warpsph). The values are part of the file format.
+FLUID = 0
+WALL = 1
+ENTRY = 2
+EXIT = 3
+INACTIVE = 4
+
+#: Kind value -> prim name under /World (INACTIVE is never written).
+KIND_NAMES = {FLUID: "fluid", WALL: "wall", ENTRY: "entry", EXIT: "exit"}
+
+_FORMAT_VERSION = 1
+
+
+def validate_frame(frame: Mapping[str, Any]) -> dict:
+    """Check a frame and return it as float64/int arrays with 3D vectors.
+
+    Returns a new dict with ``position`` and ``velocity`` of shape (N, 3),
+    ``density``, ``pressure`` of shape (N,) (float64), ``kind`` (N,) int64 and
+    ``time`` (float, s). Raises ``ValueError`` on missing keys, bad shapes or
+    unknown kinds.
+    """
+    missing = [k for k in ("time", "position", "velocity", "density", "pressure", "kind") if k not in frame]
+    if missing:
+        raise ValueError(f"frame is missing {missing}")
+    out = {"time": float(frame["time"])}
+    n = None
+    for key in ("position", "velocity"):
+        a = np.asarray(frame[key], dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] not in (2, 3):
+            raise ValueError(f"frame[{key!r}] must have shape (N, 3) or (N, 2), got {a.shape}")
+        if a.shape[1] == 2:
+            a = np.concatenate([a, np.zeros((a.shape[0], 1))], axis=1)
+        n = a.shape[0] if n is None else n
+        if a.shape[0] != n:
+            raise ValueError(f"frame[{key!r}] has {a.shape[0]} rows, expected {n}")
+        out[key] = a
+    for key in ("density", "pressure"):
+        a = np.asarray(frame[key], dtype=np.float64).reshape(-1)
+        if a.shape[0] != n:
+            raise ValueError(f"frame[{key!r}] has {a.shape[0]} values, expected {n}")
+        out[key] = a
+    kind = np.asarray(frame["kind"]).reshape(-1)
+    if kind.shape[0] != n:
+        raise ValueError(f"frame['kind'] has {kind.shape[0]} values, expected {n}")
+    kind = kind.astype(np.int64)
+    bad = np.setdiff1d(np.unique(kind), [FLUID, WALL, ENTRY, EXIT, INACTIVE])
+    if bad.size:
+        raise ValueError(f"unknown particle kinds {bad.tolist()}")
+    out["kind"] = kind
+    return out
+
+
+def _to_usd_value(value):
+    """Convert a simple Python/numpy value to something a usdc dictionary stores."""
+    from pxr import Vt
+
+    if isinstance(value, Mapping):
+        return {str(k): _to_usd_value(v) for k, v in value.items()}
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is None:
+        return "None"  # VtDictionary has no null
+    if isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, (list, tuple, np.ndarray)):
+        items = np.asarray(value).tolist() if isinstance(value, np.ndarray) else list(value)
+        if any(isinstance(v, (list, tuple, dict)) for v in items):
+            return json.dumps(items)
+        items = [v.item() if isinstance(v, np.generic) else v for v in items]
+        if all(isinstance(v, bool) for v in items):
+            return Vt.BoolArray(items)
+        if all(isinstance(v, int) and not isinstance(v, bool) for v in items):
+            return Vt.Int64Array(items)
+        if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in items):
+            return Vt.DoubleArray([float(v) for v in items])
+        if all(isinstance(v, str) for v in items):
+            return Vt.StringArray(items)
+        return json.dumps(items, default=str)
+    return str(value)
+
+
+def _from_usd_value(value):
+    """Inverse of :func:`_to_usd_value` for reading: typed arrays become lists."""
+    if isinstance(value, Mapping):
+        return {k: _from_usd_value(v) for k, v in value.items()}
+    if hasattr(value, "__len__") and not isinstance(value, str):
+        return list(value)
+    return value
+
+
+class UsdPointCacheWriter:
+    """Write SPH frames to a USD point cache as the run goes.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Output file. ``.usda`` gives a text layer; ``.usdc`` (default choice) or
+        ``.usd`` a binary crate layer.
+    dx : float
+        Particle spacing (m); written as the constant point width.
+    params : dict
+        Run parameters (nested dict of simple types), stored in the root layer's
+        ``customLayerData["params"]``.
+    time_codes_per_second : float, optional
+        Fixed ``timeCodesPerSecond``, e.g. ``1 / output_interval``. Default: the
+        inverse of the mean interval between the frames written (1 until two
+        frames exist).
+    ascii : bool, optional
+        Force the text (True) or binary (False) format; only allowed where the
+        extension does not contradict it (``.usd`` accepts both).
+
+    Notes
+    -----
+    After every :meth:`write_frame` the layer is saved, so a process killed
+    between frames leaves a readable file holding the frames written so far.
+    This writer keeps no frame list of its own; the open USD layer holds the
+    authored samples, as any USD authoring does.
+    """
+
+    def __init__(
+        self,
+        path,
+        dx: float,
+        params: Mapping[str, Any] | None = None,
+        time_codes_per_second: float | None = None,
+        ascii: bool | None = None,
+    ):
+        from pxr import Sdf, Usd, UsdGeom
+
+        self.path = Path(path)
+        suffix = self.path.suffix.lower()
+        if suffix not in (".usd", ".usda", ".usdc"):
+            raise ValueError(f"{self.path}: USD output needs a .usd, .usda or .usdc extension")
+        if ascii is None:
+            ascii = suffix == ".usda"
+        if (ascii and suffix == ".usdc") or (not ascii and suffix == ".usda"):
+            raise ValueError(f"{self.path}: ascii={ascii} contradicts the extension {suffix}")
+        if not (dx > 0):
+            raise ValueError(f"dx must be positive (got {dx})")
+        self.dx = float(dx)
+        self._fixed_tcps = None if time_codes_per_second is None else float(time_codes_per_second)
+        if self._fixed_tcps is not None and not self._fixed_tcps > 0:
+            raise ValueError("time_codes_per_second must be positive")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+
+        args = {"format": "usda" if ascii else "usdc"} if suffix == ".usd" else {}
+        ident = str(self.path.resolve())
+        layer = Sdf.Layer.Find(ident)
+        if layer is not None:
+            # Same file written again in this process: reuse the registered layer.
+            layer.Clear()
+        else:
+            layer = Sdf.Layer.CreateNew(ident, args)
+        if layer is None:
+            raise OSError(f"{self.path}: could not create USD layer")
+        self._layer = layer
+        self._stage = Usd.Stage.Open(layer)
+        stage = self._stage
+
+        UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+        UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+        world = UsdGeom.Xform.Define(stage, "/World")
+        stage.SetDefaultPrim(world.GetPrim())
+        self._time_attr = world.GetPrim().CreateAttribute("warpsph:time", Sdf.ValueTypeNames.Double)
+        self._time_attr.SetCustom(True)
+
+        layer.customLayerData = {
+            "params": _to_usd_value(dict(params or {})),
+            "warpsph": {
+                "format_version": _FORMAT_VERSION,
+                "dx": self.dx,
+                "time_code": "frame_index",
+                "kinds": {name: k for k, name in KIND_NAMES.items()},
+            },
+        }
+        self._prims: dict[str, Any] = {}
+        self._n_frames = 0
+        self._t_first = None
+        self._t_last = None
+        self._closed = False
+        self._save()
+
+    # ------------------------------------------------------------------ #
+    @property
+    def n_frames(self) -> int:
+        """Number of frames written so far."""
+        return self._n_frames
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def _points_prim(self, name: str, code: float):
+        from pxr import Sdf, UsdGeom, Vt
+
+        if name in self._prims:
+            return self._prims[name]
+        pts = UsdGeom.Points.Define(self._stage, f"/World/{name}")
+        pts.CreateWidthsAttr(Vt.FloatArray([self.dx]))
+        pts.SetWidthsInterpolation(UsdGeom.Tokens.constant)
+        api = UsdGeom.PrimvarsAPI(pts.GetPrim())
+        prim = {"points": pts}
+        for pv in ("density", "pressure", "speed"):
+            prim[pv] = api.CreatePrimvar(pv, Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.vertex)
+        self._prims[name] = prim
+        if code > 0:
+            # A kind that first appears later: USD holds the first sample for
+            # earlier times, so author an empty sample at the first frame.
+            self._set_points(prim, 0.0, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0))
+        return prim
+
+    def _set_points(self, prim, code, pos, vel, rho, p):
+        from pxr import Gf, Vt
+
+        pts = prim["points"]
+        pos32 = np.ascontiguousarray(pos, dtype=np.float32)
+        vel32 = np.ascontiguousarray(vel, dtype=np.float32)
+        pts.GetPointsAttr().Set(Vt.Vec3fArray.FromNumpy(pos32), code)
+        pts.CreateVelocitiesAttr().Set(Vt.Vec3fArray.FromNumpy(vel32), code)
+        prim["density"].Set(Vt.FloatArray.FromNumpy(np.ascontiguousarray(rho, np.float32)), code)
+        prim["pressure"].Set(Vt.FloatArray.FromNumpy(np.ascontiguousarray(p, np.float32)), code)
+        speed = np.linalg.norm(vel, axis=1).astype(np.float32)
+        prim["speed"].Set(Vt.FloatArray.FromNumpy(speed), code)
+        if len(pos):
+            half = 0.5 * self.dx
+            lo, hi = pos.min(axis=0) - half, pos.max(axis=0) + half
+            extent = Vt.Vec3fArray([Gf.Vec3f(*map(float, lo)), Gf.Vec3f(*map(float, hi))])
+        else:
+            extent = Vt.Vec3fArray([Gf.Vec3f(0.0), Gf.Vec3f(0.0)])
+        pts.CreateExtentAttr().Set(extent, code)
+
+    def write_frame(self, frame: Mapping[str, Any]) -> int:
+        """Append one frame and save the layer.
+
+        Parameters
+        ----------
+        frame : dict
+            See the module docstring; arrays of length N (any N per frame).
+
+        Returns
+        -------
+        int
+            The frame's time code (its index).
+        """
+        if self._closed:
+            raise RuntimeError(f"{self.path}: writer is closed")
+        f = validate_frame(frame)
+        t = f["time"]
+        if self._t_last is not None and not t > self._t_last:
+            raise ValueError(f"frame time {t} s does not increase (last {self._t_last} s)")
+        code = float(self._n_frames)
+        kind = f["kind"]
+        for k, name in KIND_NAMES.items():
+            mask = kind == k
+            if not mask.any() and name not in self._prims:
+                continue
+            prim = self._points_prim(name, code)
+            self._set_points(prim, code, f["position"][mask], f["velocity"][mask], f["density"][mask], f["pressure"][mask])
+        self._time_attr.Set(t, code)
+        if self._t_first is None:
+            self._t_first = t
+        self._t_last = t
+        self._n_frames += 1
+        self._save()
+        return int(code)
+
+    def _tcps(self) -> float:
+        if self._fixed_tcps is not None:
+            return self._fixed_tcps
+        if self._n_frames >= 2 and self._t_last > self._t_first:
+            return (self._n_frames - 1) / (self._t_last - self._t_first)
+        return 1.0
+
+    def _save(self):
+        stage = self._stage
+        stage.SetStartTimeCode(0.0)
+        stage.SetEndTimeCode(float(max(self._n_frames - 1, 0)))
+        tcps = self._tcps()
+        stage.SetTimeCodesPerSecond(tcps)
+        stage.SetFramesPerSecond(tcps)
+        if not self._layer.Save():
+            raise OSError(f"{self.path}: saving the USD layer failed")
+
+    def close(self):
+        """Save and release the stage. Safe to call twice."""
+        if self._closed:
+            return
+        self._save()
+        self._closed = True
+        self._prims = {}
+        self._time_attr = None
+        self._stage = None
+        self._layer = None
+
+
+def read_point_cache(path) -> dict:
+    """Read a stage written by :class:`UsdPointCacheWriter` back into numpy.
+
+    Returns
+    -------
+    dict
+        ``{"time": (F,) float64 s, "time_codes": (F,) float64,
+        "params": dict, "meta": dict, "time_codes_per_second": float,
+        "frames": [ {kind_name: {"position": (n,3), "velocity": (n,3),
+        "density": (n,), "pressure": (n,), "speed": (n,)} } ]}`` with float32
+        arrays as stored.
+    """
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.Open(str(path))
+    if stage is None:
+        raise OSError(f"{path}: cannot open USD stage")
+    world = stage.GetPrimAtPath("/World")
+    tattr = world.GetAttribute("warpsph:time")
+    codes = np.array(tattr.GetTimeSamples(), dtype=float)
+    times = np.array([tattr.Get(c) for c in codes], dtype=float)
+    frames = []
+    for c in codes:
+        fr = {}
+        for name in KIND_NAMES.values():
+            prim = stage.GetPrimAtPath(f"/World/{name}")
+            if not prim:
+                continue
+            pts = UsdGeom.Points(prim)
+            api = UsdGeom.PrimvarsAPI(prim)
+            d = {
+                "position": np.asarray(pts.GetPointsAttr().Get(c), dtype=np.float32).reshape(-1, 3),
+                "velocity": np.asarray(pts.GetVelocitiesAttr().Get(c), dtype=np.float32).reshape(-1, 3),
+            }
+            for pv in ("density", "pressure", "speed"):
+                d[pv] = np.asarray(api.GetPrimvar(pv).Get(c), dtype=np.float32).reshape(-1)
+            fr[name] = d
+        frames.append(fr)
+    data = stage.GetRootLayer().customLayerData
+    return {
+        "time": times,
+        "time_codes": codes,
+        "time_codes_per_second": stage.GetTimeCodesPerSecond(),
+        "params": _from_usd_value(dict(data.get("params", {}))),
+        "meta": _from_usd_value(dict(data.get("warpsph", {}))),
+        "frames": frames,
+    }
