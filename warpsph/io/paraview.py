@@ -1,0 +1,235 @@
+"""ParaView output: one VTU file per frame plus a ``.pvd`` time collection.
+
+Frames are the plain numpy dicts described in :mod:`warpsph.io.usd`.
+
+Why not ``meshio.xdmf.TimeSeriesWriter``
+----------------------------------------
+meshio's XDMF time-series writer stores *one* point set for the whole series
+(``write_points_cells`` once, then only point data per step), writes the
+``.xdmf`` XML only when the writer is closed, and puts its ``.h5`` file in the
+current working directory. SPH particles move every frame, their number
+changes (INACTIVE slots are not written, ENTRY particles become FLUID) and a run
+may be killed. Padding to a fixed count would still leave the positions static.
+So this writer uses meshio to write one self-contained VTU per frame (points,
+a vertex cell block, point data) and keeps a ``.pvd`` collection that lists
+every frame with its simulated time; the collection is rewritten atomically
+after each frame, so a killed run leaves a valid series of the frames written.
+ParaView opens the ``.pvd`` as a time series; meshio reads each VTU.
+
+meshio is an optional dependency (``pip install warpsph-fracture[paraview]``).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Mapping
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+__all__ = ["ParaviewSeriesWriter", "XdmfSeriesWriter", "read_pvd"]
+
+_INACTIVE = 4  # mirrors ParticleKind.INACTIVE (see warpsph.io.usd)
+
+
+def _import_meshio():
+    try:
+        import meshio
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "ParaView output needs meshio: install warpsph-fracture[paraview]"
+        ) from exc
+    return meshio
+
+
+def _atomic_write_text(path: Path, text: str):
+    """Write ``text`` to ``path`` via a temporary file + os.replace (never half-written)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+class ParaviewSeriesWriter:
+    """Stream frames to ``<stem>.pvd`` + ``<stem>_frames/<stem>_NNNNNN.vtu``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Collection file. Its suffix is replaced by ``.pvd`` (so ``run.xdmf`` gives
+        ``run.pvd``); see :attr:`collection_path`.
+    include_inactive : bool
+        Write INACTIVE particles too (default False: they are dropped).
+    binary : bool
+        Binary (zlib-compressed) VTU data arrays (default True).
+
+    Each VTU holds the active particles as points (m) with a ``vertex`` cell
+    block and point data ``velocity`` (n,3) m/s, ``density`` (n,) kg/m^3,
+    ``pressure`` (n,) Pa, ``speed`` (n,) m/s and ``kind`` (n,) int32.
+    """
+
+    def __init__(self, path, include_inactive: bool = False, binary: bool = True):
+        self._meshio = _import_meshio()
+        self.collection_path = Path(path).with_suffix(".pvd")
+        stem = self.collection_path.stem
+        self.frame_dir = self.collection_path.parent / f"{stem}_frames"
+        self.frame_dir.mkdir(parents=True, exist_ok=True)
+        self._stem = stem
+        self.include_inactive = include_inactive
+        self.binary = binary
+        self._entries: list[tuple[float, str]] = []  # (time s, relative file name): small
+        self._closed = False
+        self._write_collection()
+
+    @property
+    def n_frames(self) -> int:
+        return len(self._entries)
+
+    @property
+    def frame_paths(self) -> list[Path]:
+        """Paths of the VTU files written so far."""
+        return [self.collection_path.parent / rel for _, rel in self._entries]
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def write_frame(self, frame: Mapping[str, Any]) -> Path:
+        """Write one frame as a VTU and update the collection. Returns the VTU path."""
+        if self._closed:
+            raise RuntimeError(f"{self.collection_path}: writer is closed")
+        # Local import keeps this module free of pxr; validate_frame is pure numpy.
+        from .usd import validate_frame
+
+        f = validate_frame(frame)
+        keep = np.ones(len(f["kind"]), bool) if self.include_inactive else f["kind"] != _INACTIVE
+        pos = f["position"][keep]
+        vel = f["velocity"][keep]
+        n = pos.shape[0]
+        mesh = self._meshio.Mesh(
+            points=pos,
+            cells=[("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))],
+            point_data={
+                "velocity": vel,
+                "density": f["density"][keep],
+                "pressure": f["pressure"][keep],
+                "speed": np.linalg.norm(vel, axis=1),
+                "kind": f["kind"][keep].astype(np.int32),
+            },
+        )
+        idx = len(self._entries)
+        name = f"{self._stem}_{idx:06d}.vtu"
+        target = self.frame_dir / name
+        if n == 0:
+            # meshio cannot write (or read) a VTU without points; ParaView can.
+            _atomic_write_text(target, _EMPTY_VTU)
+        else:
+            fd, tmp = tempfile.mkstemp(dir=self.frame_dir, prefix=f".{name}.", suffix=".tmp")
+            os.close(fd)
+            try:
+                self._meshio.write(tmp, mesh, file_format="vtu", binary=self.binary)
+                os.replace(tmp, target)
+            except BaseException:
+                if os.path.exists(tmp):
+                    os.unlink(tmp)
+                raise
+        self._entries.append((f["time"], f"{self.frame_dir.name}/{name}"))
+        self._write_collection()
+        return target
+
+    def _write_collection(self):
+        lines = [
+            '<?xml version="1.0"?>',
+            '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">',
+            "  <Collection>",
+        ]
+        for t, rel in self._entries:
+            lines.append(f'    <DataSet timestep="{t!r}" group="" part="0" file={quoteattr(rel)}/>')
+        lines += ["  </Collection>", "</VTKFile>", ""]
+        _atomic_write_text(self.collection_path, "\n".join(lines))
+
+    def close(self):
+        """Finish the series (the collection is already complete after every frame)."""
+        if not self._closed:
+            self._write_collection()
+            self._closed = True
+
+
+#: The name the project uses for its ParaView writer; see the module docstring
+#: for why it writes VTU + PVD rather than XDMF.
+XdmfSeriesWriter = ParaviewSeriesWriter
+
+
+_EMPTY_VTU = """<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="0.1" byte_order="LittleEndian">
+  <UnstructuredGrid>
+    <Piece NumberOfPoints="0" NumberOfCells="0">
+      <Points><DataArray type="Float64" NumberOfComponents="3" format="ascii"></DataArray></Points>
+      <Cells>
+        <DataArray type="Int64" Name="connectivity" format="ascii"></DataArray>
+        <DataArray type="Int64" Name="offsets" format="ascii"></DataArray>
+        <DataArray type="UInt8" Name="types" format="ascii"></DataArray>
+      </Cells>
+      <PointData>
+        <DataArray type="Float64" Name="velocity" NumberOfComponents="3" format="ascii"></DataArray>
+        <DataArray type="Float64" Name="density" format="ascii"></DataArray>
+        <DataArray type="Float64" Name="pressure" format="ascii"></DataArray>
+        <DataArray type="Float64" Name="speed" format="ascii"></DataArray>
+        <DataArray type="Int32" Name="kind" format="ascii"></DataArray>
+      </PointData>
+    </Piece>
+  </UnstructuredGrid>
+</VTKFile>
+"""
+
+
+def _read_vtu(meshio, path):
+    with open(path, "rb") as fh:
+        head = fh.read(400)
+    if b'NumberOfPoints="0"' in head:  # our empty-frame file, which meshio cannot parse
+        return meshio.Mesh(
+            np.zeros((0, 3)),
+            [("vertex", np.zeros((0, 1), dtype=np.int64))],
+            point_data={
+                "velocity": np.zeros((0, 3)),
+                "density": np.zeros(0),
+                "pressure": np.zeros(0),
+                "speed": np.zeros(0),
+                "kind": np.zeros(0, dtype=np.int32),
+            },
+        )
+    return meshio.read(path)
+
+
+def read_pvd(path):
+    """Read a ``.pvd`` collection written by :class:`ParaviewSeriesWriter`.
+
+    Returns
+    -------
+    list[tuple[float, meshio.Mesh]]
+        (simulated time in s, mesh) per frame, in order.
+    """
+    import xml.etree.ElementTree as ET
+
+    meshio = _import_meshio()
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise OSError(f"{path}: cannot read PVD collection: {exc}") from exc
+    out = []
+    for ds in root.iter("DataSet"):
+        out.append((float(ds.get("timestep")), _read_vtu(meshio, path.parent / ds.get("file"))))
+    return out
