@@ -124,7 +124,8 @@ def test_cubic_law_matches_steady_poiseuille_mean():
     f = an.body_force_for_gradient(j)
     y = np.linspace(0, e, 20001)
     u = an.poiseuille_velocity(y, np.inf, f, an.MU_WATER / an.RHO_WATER, e)
-    mean = np.trapz(u, y) / e if hasattr(np, "trapz") else np.trapezoid(u, y) / e
+    trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy 2 renamed trapz
+    mean = trapezoid(u, y) / e
     assert mean == pytest.approx(an.cubic_law_mean_velocity(e, j), rel=1e-6)
 
 
