@@ -144,7 +144,7 @@ def test_checkpoint_errors_name_the_file(tmp_path):
 
 # ---- plots ---------------------------------------------------------------- #
 def _is_png(path):
-    data = open(path, "rb").read()
+    data = path.read_bytes()
     return len(data) > 1000 and data[:8] == b"\x89PNG\r\n\x1a\n"
 
 

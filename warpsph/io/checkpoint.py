@@ -112,7 +112,8 @@ def load_checkpoint(path) -> tuple[dict[str, np.ndarray], dict]:
     if not path.is_file():
         raise FileNotFoundError(f"checkpoint {path} does not exist")
     try:
-        with np.load(path, allow_pickle=False) as npz:
+        # Own the file handle: np.load(path) leaks it when the zip is corrupt.
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as npz:
             names = list(npz.files)
             if META_KEY not in names:
                 raise CheckpointError(f"checkpoint {path} has no {META_KEY} member: not a warpsph checkpoint")
