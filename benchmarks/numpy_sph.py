@@ -342,15 +342,44 @@ class NumpySPH:
         return out
 
 
-def validate_startup(n_across=20, t_end=0.0225, **kw):
-    """Start-up Poiseuille (F = 2e-4, nu = 1e-6, gap = 1 mm): relative L2 error of the
-    mid-channel profile at the fluid row heights against the Morris series at t_end."""
+def validate_startup(n_across=20, t_end=0.0225, y_samples=None, details=False, **kw):
+    """Start-up Poiseuille (F = 2e-4, nu = 1e-6, gap = 1 mm, fluid and walls at rest at t=0).
+
+    Runs NumpySPH(n_across, **kw) to t_end (last step shortened to land on it) and returns
+    the relative L2 error ||u_sph - u_exact|| / ||u_exact|| of the mid-channel probe
+    (x = L_x / 2, Shepard-normalised over fluid, docs/physics.md "Probes") against the
+    Morris series, at y_samples (default: the fluid row heights (k+0.5) dx).
+
+    The probe's one-sided Shepard sum overestimates u in the first row next to each wall
+    (by ~60% at 20 across), which dominates that error; with details=True a dict is returned
+    that also holds the L-inf error, the error of the probe without the two wall rows and the
+    error of the particle velocities themselves (row means).
+    """
     sim = NumpySPH(n_across, **kw)
     sim.run_to(t_end)
-    y = (np.arange(sim.n_across) + 0.5) * sim.dx
+    rows = (np.arange(sim.n_across) + 0.5) * sim.dx
+    y = rows if y_samples is None else np.asarray(y_samples, dtype=np.float64)
+    F, L, nu = sim.F[0], sim.gap, sim.nu
+
+    def errs(u, ue):
+        return (float(np.linalg.norm(u - ue) / np.linalg.norm(ue)),
+                float(np.max(np.abs(u - ue)) / np.max(np.abs(ue))))
+
     u = sim.profile(0.5 * sim.Lx, y)
-    ue = morris_series(y, sim.time, sim.F[0], sim.gap, sim.nu)
-    return float(np.linalg.norm(u - ue) / np.linalg.norm(ue))
+    l2, linf = errs(u, morris_series(y, sim.time, F, L, nu))
+    if not details:
+        return l2
+    yi = rows[1:-1]
+    l2_inner, _ = errs(sim.profile(0.5 * sim.Lx, yi), morris_series(yi, sim.time, F, L, nu))
+    fl = sim._fluid
+    yf = sim.x[fl, 1].astype(np.float64)
+    k = np.clip(np.round(yf / sim.dx - 0.5).astype(int), 0, sim.n_across - 1)
+    um = np.bincount(k, weights=sim.v[fl, 0], minlength=sim.n_across) / np.bincount(
+        k, minlength=sim.n_across)
+    l2_part, linf_part = errs(um, morris_series(rows, sim.time, F, L, nu))
+    return {"l2": l2, "linf": linf, "l2_probe_without_wall_rows": l2_inner,
+            "l2_particles": l2_part, "linf_particles": linf_part, "time": sim.time,
+            "steps": sim.n_steps, "n_particles": sim.n_particles}
 
 
 def main(argv=None):
@@ -374,8 +403,10 @@ def main(argv=None):
     print(f"numpy+cKDTree: {sim.n_particles} particles, {sim.n_interactions} directed pairs "
           f"per evaluation, {a.steps} steps in {el:.3f} s: {pps:.4g} particle-steps/s")
     if a.validate:
-        print(f"validate_startup(n_across={a.across}): L2 rel error "
-              f"{validate_startup(a.across):.4g}")
+        d = validate_startup(a.across, kernel=a.kernel, viscosity=a.viscosity,
+                             wall_mode=a.wall_mode, details=True)
+        print("validate_startup(n_across=%d, t_end=0.0225): " % a.across
+              + ", ".join(f"{k}={v:.4g}" for k, v in d.items()))
     return pps
 
 

@@ -415,5 +415,15 @@ def test_numpy_sph_counts_and_startup_small():
     _, r = R.pair_vectors(np.c_[sim.x, np.zeros(len(sim.x))], (0.0, sim.Lx))
     np.fill_diagonal(r, np.inf)
     assert sim.n_interactions == int(np.count_nonzero(r < sim.rs))
-    # coarse start-up Poiseuille (10 across, ~15 steps): the profile tracks the series
-    assert B.validate_startup(n_across=10) < 0.15
+
+
+
+def test_numpy_sph_startup_poiseuille():
+    """20 across to t = 0.0225 s (60 steps, ~0.5 s): measured l2 = 0.0438 at the row heights
+    (dominated by the probe's one-sided Shepard sum in the two wall rows), 0.0061 without
+    them, 0.0107 for the particle velocities themselves."""
+    d = B.validate_startup(n_across=20, t_end=0.0225, details=True)
+    assert d["time"] == pytest.approx(0.0225, rel=1e-12)
+    assert d["l2"] < 0.05
+    assert d["l2_probe_without_wall_rows"] < 0.01
+    assert d["l2_particles"] < 0.015
