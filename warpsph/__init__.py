@@ -1,0 +1,27 @@
+"""warpsph: weakly compressible SPH for viscous flow in rough rock fractures, in NVIDIA Warp."""
+
+from .builder import ParticleArrays
+from .cases import Case, couette, poiseuille
+from .errors import CapacityError, InstabilityError, ParameterError
+from .kinds import ParticleKind
+from .params import FlowScales, FluidParams, NumericsParams, ResolvedParams, resolve
+from .simulation import Simulation
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Case",
+    "CapacityError",
+    "FlowScales",
+    "FluidParams",
+    "InstabilityError",
+    "NumericsParams",
+    "ParameterError",
+    "ParticleArrays",
+    "ParticleKind",
+    "ResolvedParams",
+    "Simulation",
+    "couette",
+    "poiseuille",
+    "resolve",
+]

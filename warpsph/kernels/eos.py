@@ -1,0 +1,16 @@
+"""Equation of state (eq. 7 of the paper) on the density deviation."""
+
+
+import functools
+
+import warp as wp
+
+
+@functools.lru_cache(maxsize=None)
+def build(scalar):
+    @wp.func
+    def pressure(drho: scalar, rho0: scalar, bulk_modulus: scalar):
+        """p = K (1 - rho0/rho) = K drho / (rho0 + drho) [Pa], with drho = rho - rho0."""
+        return bulk_modulus * drho / (rho0 + drho)
+
+    return pressure

@@ -1,0 +1,296 @@
+"""The neighbour loops of one rate evaluation, composed from the small pair functions.
+
+Each kernel loops over one particle i's neighbours j (``wp.HashGrid`` query at radius
+support + skin, distance re-checked against the support) and accumulates what the step needs:
+
+* :func:`extrapolate_wall_velocity` — dummy velocities of Adami, Hu & Adams (2012)
+* ``rates_morris`` — continuity (eq. 8) for every particle and, for fluid, the momentum
+  equation (eq. 9) with Morris et al.'s viscous term, the body force and the repulsive wall
+  force (eq. 12) — one fused loop, since both only need the state's velocities and pressures
+* ``strain_and_density_rate`` + ``momentum_strain`` — the paper's scheme: eq. 10 needs its own
+  pass before eq. 9 can use eps_j.
+
+Periodicity along x: i also queries at its images x_i +- L_x when it is within the query
+radius of the box's ends; pairs are accepted on the distance to the queried image, so each
+pair is seen once as long as L_x > 2 (support + skin).
+
+Every kernel takes ``offset`` (i = tid + offset) so the host can launch it in chunks from
+several threads; per-chunk reductions go to slot ``chunk`` of a small array, so no two
+threads ever write the same element.
+"""
+
+
+import functools
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+import warp as wp
+
+from ..kinds import FLUID, INACTIVE, WALL
+from . import continuity, dims, eos, momentum, smoothing, structs, viscosity, walls
+
+
+@dataclass(frozen=True)
+class KernelConfig:
+    """Compile-time choices: one set of kernels is built (and cached) per distinct config."""
+
+    precision: str = "fp32"  # "fp32" | "fp64"
+    dim: int = 2
+    smoothing: str = "gaussian"  # see smoothing.SUPPORT_FACTOR
+    viscosity: str = "morris"  # "morris" | "strain"
+    periodic: bool = False
+
+    @property
+    def scalar(self):
+        return dims.SCALARS[self.precision]
+
+
+@functools.lru_cache(maxsize=None)
+def build(config: KernelConfig):
+    scalar = config.scalar
+    t = dims.build(scalar, config.dim)
+    vec3, matd = t.vec3, t.matd
+    Params = structs.param_struct(scalar)
+    kern = smoothing.build(config.smoothing, scalar)
+    W, dWdr = kern.value, kern.dwdr
+    pressure_of = eos.build(scalar)
+    density_rate_pair = continuity.build(scalar)
+    pressure_pair = momentum.build(scalar)
+    visc = viscosity.build(scalar, config.dim)
+    repulsion_pair = walls.build(scalar)
+    n_images = 3 if config.periodic else 1
+    zero = scalar(0.0)
+
+    @wp.func
+    def image_point(x_i: vec3, image: int, P: Params):
+        """Query point for image 0 (x_i), 1 (x_i + L) or 2 (x_i - L), and whether it can have neighbours."""
+        if image == 1:
+            return x_i + vec3(P.period, zero, zero), x_i[0] - P.query_radius < P.x_min
+        if image == 2:
+            return x_i - vec3(P.period, zero, zero), x_i[0] + P.query_radius >= P.x_min + P.period
+        return x_i, True
+
+    @wp.kernel
+    def extrapolate_wall_velocity(
+        grid: wp.uint64,
+        x: wp.array(dtype=vec3),
+        kind: wp.array(dtype=wp.int32),
+        wall_velocity: wp.array(dtype=vec3),
+        P: Params,
+        offset: int,
+        v: wp.array(dtype=vec3),
+    ):
+        """v_i = 2 v_wall,i - sum_f v_f W_if / sum_f W_if for wall particles i (Adami et al. 2012).
+
+        Reads only non-wall velocities and writes only wall velocities, so it can run in place.
+        """
+        i = wp.tid() + offset
+        if kind[i] != WALL:
+            return
+        support2 = P.support * P.support
+        weighted = vec3()
+        weight = zero
+        for image in range(n_images):
+            q, needed = image_point(x[i], image, P)
+            if needed:
+                for j in wp.hash_grid_query(grid, q, P.query_radius):
+                    kj = kind[j]
+                    if kj == WALL or kj == INACTIVE:
+                        continue
+                    d = q - x[j]
+                    r2 = wp.dot(d, d)
+                    if r2 >= support2:
+                        continue
+                    w = W(wp.sqrt(r2), P.inv_h, P.kernel_norm)
+                    weighted += w * v[j]
+                    weight += w
+        if weight > zero:
+            v[i] = scalar(2.0) * wall_velocity[i] - weighted / weight
+        else:
+            v[i] = wall_velocity[i]
+
+    @wp.kernel
+    def rates_morris(
+        grid: wp.uint64,
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        drho: wp.array(dtype=scalar),
+        pressure: wp.array(dtype=scalar),
+        kind: wp.array(dtype=wp.int32),
+        mass: wp.array(dtype=scalar),
+        P: Params,
+        offset: int,
+        chunk: int,
+        drho_rate: wp.array(dtype=scalar),
+        accel: wp.array(dtype=vec3),
+        accel_max: wp.array(dtype=scalar),
+        interactions: wp.array(dtype=wp.int64),
+    ):
+        """Continuity for every particle; momentum with Morris viscosity for fluid (one loop)."""
+        i = wp.tid() + offset
+        ki = kind[i]
+        if ki == INACTIVE:
+            return
+        support2 = P.support * P.support
+        x_i = x[i]
+        v_i = v[i]
+        rho_i = P.rho0 + drho[i]
+        p_i = pressure[i]
+        is_fluid = ki == FLUID
+        rate = zero
+        a = vec3()
+        count = int(0)
+        for image in range(n_images):
+            q, needed = image_point(x_i, image, P)
+            if needed:
+                for j in wp.hash_grid_query(grid, q, P.query_radius):
+                    kj = kind[j]
+                    if kj == INACTIVE:
+                        continue
+                    x_ij = q - x[j]
+                    r2 = wp.dot(x_ij, x_ij)
+                    if r2 >= support2 or r2 == zero:
+                        continue
+                    r = wp.sqrt(r2)
+                    grad = (dWdr(r, P.inv_h, P.kernel_norm) / r) * x_ij
+                    v_ij = v_i - v[j]
+                    m_j = mass[j]
+                    rate += density_rate_pair(m_j, v_ij, grad)
+                    count += 1
+                    if is_fluid:
+                        rho_j = P.rho0 + drho[j]
+                        a += pressure_pair(m_j, p_i, rho_i, pressure[j], rho_j, grad)
+                        a += visc.morris_pair(m_j, P.mu, P.mu, rho_i, rho_j, x_ij, r2, P.eta2, grad, v_ij)
+                        if kj == WALL:
+                            a += repulsion_pair(x_ij, r, P.repulsion_strength, P.repulsion_cutoff)
+        drho_rate[i] = rate
+        interactions[i] = wp.int64(count)
+        if is_fluid:
+            a += P.body_force
+            accel[i] = a
+            wp.atomic_max(accel_max, chunk, wp.length(a))
+        else:
+            accel[i] = vec3()
+
+    @wp.kernel
+    def strain_and_density_rate(
+        grid: wp.uint64,
+        x: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        drho: wp.array(dtype=scalar),
+        kind: wp.array(dtype=wp.int32),
+        mass: wp.array(dtype=scalar),
+        P: Params,
+        offset: int,
+        drho_rate: wp.array(dtype=scalar),
+        strain: wp.array(dtype=matd),
+        interactions: wp.array(dtype=wp.int64),
+    ):
+        """Continuity (eq. 8) and the strain rate (eq. 10) for every particle, one loop."""
+        i = wp.tid() + offset
+        if kind[i] == INACTIVE:
+            return
+        support2 = P.support * P.support
+        x_i = x[i]
+        v_i = v[i]
+        rate = zero
+        eps = matd()
+        count = int(0)
+        for image in range(n_images):
+            q, needed = image_point(x_i, image, P)
+            if needed:
+                for j in wp.hash_grid_query(grid, q, P.query_radius):
+                    if kind[j] == INACTIVE:
+                        continue
+                    x_ij = q - x[j]
+                    r2 = wp.dot(x_ij, x_ij)
+                    if r2 >= support2 or r2 == zero:
+                        continue
+                    r = wp.sqrt(r2)
+                    grad = (dWdr(r, P.inv_h, P.kernel_norm) / r) * x_ij
+                    v_ij = v_i - v[j]
+                    m_j = mass[j]
+                    rate += density_rate_pair(m_j, v_ij, grad)
+                    eps += visc.strain_pair(m_j / (P.rho0 + drho[j]), -v_ij, grad)
+                    count += 1
+        drho_rate[i] = rate
+        strain[i] = eps
+        interactions[i] = wp.int64(count)
+
+    @wp.kernel
+    def momentum_strain(
+        grid: wp.uint64,
+        x: wp.array(dtype=vec3),
+        drho: wp.array(dtype=scalar),
+        pressure: wp.array(dtype=scalar),
+        kind: wp.array(dtype=wp.int32),
+        mass: wp.array(dtype=scalar),
+        strain: wp.array(dtype=matd),
+        P: Params,
+        offset: int,
+        chunk: int,
+        accel: wp.array(dtype=vec3),
+        accel_max: wp.array(dtype=scalar),
+    ):
+        """Momentum (eq. 9) for fluid with the paper's strain-rate viscous term."""
+        i = wp.tid() + offset
+        if kind[i] != FLUID:
+            if kind[i] != INACTIVE:
+                accel[i] = vec3()
+            return
+        support2 = P.support * P.support
+        x_i = x[i]
+        rho_i = P.rho0 + drho[i]
+        p_i = pressure[i]
+        eps_i = strain[i]
+        a = vec3()
+        for image in range(n_images):
+            q, needed = image_point(x_i, image, P)
+            if needed:
+                for j in wp.hash_grid_query(grid, q, P.query_radius):
+                    kj = kind[j]
+                    if kj == INACTIVE:
+                        continue
+                    x_ij = q - x[j]
+                    r2 = wp.dot(x_ij, x_ij)
+                    if r2 >= support2 or r2 == zero:
+                        continue
+                    r = wp.sqrt(r2)
+                    grad = (dWdr(r, P.inv_h, P.kernel_norm) / r) * x_ij
+                    m_j = mass[j]
+                    rho_j = P.rho0 + drho[j]
+                    a += pressure_pair(m_j, p_i, rho_i, pressure[j], rho_j, grad)
+                    a += visc.strain_stress_pair(m_j, P.mu, eps_i, rho_i, P.mu, strain[j], rho_j, grad)
+                    if kj == WALL:
+                        a += repulsion_pair(x_ij, r, P.repulsion_strength, P.repulsion_cutoff)
+        a += P.body_force
+        accel[i] = a
+        wp.atomic_max(accel_max, chunk, wp.length(a))
+
+    @wp.kernel
+    def update_pressure(
+        drho: wp.array(dtype=scalar),
+        kind: wp.array(dtype=wp.int32),
+        P: Params,
+        offset: int,
+        pressure: wp.array(dtype=scalar),
+    ):
+        """p_i from the equation of state (eq. 7)."""
+        i = wp.tid() + offset
+        if kind[i] != INACTIVE:
+            pressure[i] = pressure_of(drho[i], P.rho0, P.bulk_modulus)
+
+    return SimpleNamespace(
+        config=config,
+        types=t,
+        Params=Params,
+        extrapolate_wall_velocity=extrapolate_wall_velocity,
+        rates_morris=rates_morris,
+        strain_and_density_rate=strain_and_density_rate,
+        momentum_strain=momentum_strain,
+        update_pressure=update_pressure,
+        pressure_of=pressure_of,
+        image_point=image_point,
+        W=W,
+        dWdr=dWdr,
+    )

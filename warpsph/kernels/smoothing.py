@@ -1,0 +1,99 @@
+"""Smoothing kernels W(r, h) and dW/dr as ``wp.func``.
+
+Each kernel is written in terms of q = r/h with its normalisation alpha_D passed in
+(precomputed on the host by :func:`normalisation`), so the per-pair cost is one exp or one
+polynomial. Values and derivatives are exactly zero outside the support.
+"""
+
+
+import functools
+import math
+from types import SimpleNamespace
+
+import warp as wp
+
+#: support radius in units of h
+SUPPORT_FACTOR = {"gaussian": 3.0, "cubic_spline": 2.0, "wendland_c2": 2.0}
+
+
+def normalisation(name: str, dim: int, h: float) -> float:
+    """alpha_D [1/m^dim] so that the kernel integrates to one (eq. 11 for the Gaussian)."""
+    if name not in SUPPORT_FACTOR:
+        raise ValueError(f"unknown smoothing kernel {name!r}; choose one of {sorted(SUPPORT_FACTOR)}")
+    if dim not in (2, 3):
+        raise ValueError(f"dim must be 2 or 3, got {dim}")
+    if name == "gaussian":
+        return 1.0 / (math.pi * h * h) if dim == 2 else 1.0 / (math.pi**1.5 * h**3)
+    if name == "cubic_spline":
+        return 10.0 / (7.0 * math.pi * h * h) if dim == 2 else 1.0 / (math.pi * h**3)
+    return 7.0 / (4.0 * math.pi * h * h) if dim == 2 else 21.0 / (16.0 * math.pi * h**3)
+
+
+@functools.lru_cache(maxsize=None)
+def build(name: str, scalar):
+    """``SimpleNamespace(value, dwdr)``: wp.funcs ``f(r, inv_h, norm) -> scalar``."""
+    one = scalar(1.0)
+    two = scalar(2.0)
+
+    if name == "gaussian":
+        q_max = scalar(3.0)
+
+        @wp.func
+        def value(r: scalar, inv_h: scalar, norm: scalar):
+            q = r * inv_h
+            if q >= q_max:
+                return scalar(0.0)
+            return norm * wp.exp(-q * q)
+
+        @wp.func
+        def dwdr(r: scalar, inv_h: scalar, norm: scalar):
+            q = r * inv_h
+            if q >= q_max:
+                return scalar(0.0)
+            return -two * q * inv_h * norm * wp.exp(-q * q)
+
+    elif name == "cubic_spline":
+
+        @wp.func
+        def value(r: scalar, inv_h: scalar, norm: scalar):
+            q = r * inv_h
+            if q < one:
+                return norm * (one - scalar(1.5) * q * q + scalar(0.75) * q * q * q)
+            if q < two:
+                s = two - q
+                return norm * scalar(0.25) * s * s * s
+            return scalar(0.0)
+
+        @wp.func
+        def dwdr(r: scalar, inv_h: scalar, norm: scalar):
+            q = r * inv_h
+            if q < one:
+                return norm * inv_h * (scalar(-3.0) * q + scalar(2.25) * q * q)
+            if q < two:
+                s = two - q
+                return scalar(-0.75) * norm * inv_h * s * s
+            return scalar(0.0)
+
+    elif name == "wendland_c2":
+        half = scalar(0.5)
+
+        @wp.func
+        def value(r: scalar, inv_h: scalar, norm: scalar):
+            q = r * inv_h
+            if q >= two:
+                return scalar(0.0)
+            s = one - half * q
+            return norm * s * s * s * s * (two * q + one)
+
+        @wp.func
+        def dwdr(r: scalar, inv_h: scalar, norm: scalar):
+            q = r * inv_h
+            if q >= two:
+                return scalar(0.0)
+            s = one - half * q
+            return scalar(-5.0) * q * s * s * s * norm * inv_h
+
+    else:
+        raise ValueError(f"unknown smoothing kernel {name!r}; choose one of {sorted(SUPPORT_FACTOR)}")
+
+    return SimpleNamespace(value=value, dwdr=dwdr, name=name)

@@ -1,0 +1,74 @@
+"""Launching kernels in chunks from a small thread pool.
+
+Warp runs a CPU launch on one thread and releases the GIL while it runs, so launching
+``threads`` chunks of the particle range concurrently uses that many cores. Every kernel
+takes ``offset`` (its first particle) and, where it reduces, ``chunk`` (its slot in the
+reduction array), so chunks never write the same element and the result does not depend on
+the number of threads. On CUDA one chunk covers everything.
+
+Launches are recorded once (``wp.launch(..., record_cmd=True)``) and replayed, which keeps
+the per-step Python overhead to a few microseconds per launch.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import warp as wp
+
+
+def default_threads(device: str) -> int:
+    if not str(device).startswith("cpu"):
+        return 1
+    env = os.environ.get("WARPSPH_THREADS")
+    if env:
+        return max(1, int(env))
+    return max(1, min(os.cpu_count() or 1, 8))
+
+
+class RecordedLaunch:
+    """One kernel over [0, n) split into chunks; ``args(offset, chunk)`` gives each chunk's inputs."""
+
+    def __init__(self, kernel, n: int, n_chunks: int, args, device: str, pool):
+        self.kernel = kernel
+        self.pool = pool
+        bounds = [n * c // n_chunks for c in range(n_chunks + 1)]
+        self.commands = []
+        for c in range(n_chunks):
+            lo, hi = bounds[c], bounds[c + 1]
+            if hi > lo:
+                self.commands.append(
+                    wp.launch(kernel, dim=hi - lo, inputs=args(lo, c), device=device, record_cmd=True)
+                )
+
+    def set(self, name: str, value) -> None:
+        for cmd in self.commands:
+            cmd.set_param_by_name(name, value)
+
+    def __call__(self) -> None:
+        if self.pool is None or len(self.commands) == 1:
+            for cmd in self.commands:
+                cmd.launch()
+        else:
+            for f in [self.pool.submit(cmd.launch) for cmd in self.commands]:
+                f.result()
+
+
+class Launcher:
+    def __init__(self, device: str, threads: int | None = None):
+        self.device = device
+        self.threads = default_threads(device) if threads is None else max(1, int(threads))
+        self.pool = ThreadPoolExecutor(self.threads, thread_name_prefix="warpsph") if self.threads > 1 else None
+
+    @property
+    def n_chunks(self) -> int:
+        return self.threads
+
+    def record(self, kernel, n: int, args) -> RecordedLaunch:
+        return RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.pool)
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True)
+            self.pool = None

@@ -1,0 +1,37 @@
+"""The neighbour grid: a ``wp.HashGrid`` with cell = query radius (support + skin).
+
+``wp.HashGrid`` is 3D; 2D runs keep z = 0 and one cell layer in z. Candidates from a query
+are always re-checked against the support radius in the kernels (the hash may return far
+particles that share a bucket, and the skin returns a ring beyond the support).
+"""
+
+from __future__ import annotations
+
+import math
+
+import warp as wp
+
+MAX_CELLS_PER_AXIS = 256
+
+
+class NeighbourGrid:
+    def __init__(self, scalar, query_radius: float, extent_lo, extent_hi, dim: int, device: str):
+        """extent_lo/hi: (3,) bounds of where particles can be [m], to size the hash table."""
+        self.query_radius = float(query_radius)
+        counts = []
+        for axis in range(3):
+            if axis >= dim:
+                counts.append(1)
+                continue
+            n = math.ceil((extent_hi[axis] - extent_lo[axis]) / self.query_radius) + 3
+            counts.append(max(1, min(MAX_CELLS_PER_AXIS, n)))
+        self.grid = wp.HashGrid(*counts, device=device, dtype=scalar)
+        self.builds = 0
+
+    @property
+    def id(self):
+        return self.grid.id
+
+    def build(self, points: wp.array) -> None:
+        self.grid.build(points, self.query_radius)
+        self.builds += 1

@@ -1,0 +1,348 @@
+"""Run parameters: frozen dataclasses in SI units, validated on creation.
+
+``FluidParams``, ``NumericsParams`` and ``FlowScales`` describe a run; :meth:`resolve` derives
+what the kernels need (h, support, c0, K, D, r0, the time-step limits) as ``ResolvedParams``,
+whose :meth:`ResolvedParams.to_warp` fills the one ``wp.struct`` every kernel takes.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import asdict, dataclass, field, replace
+
+from .errors import ParameterError
+from .kernels import smoothing
+
+SCHEMES = {
+    # name: (viscous term, dummy-velocity model)
+    "default": ("morris", "extrapolated"),  # Morris et al. (1997) + Adami et al. (2012): < 1% L2
+    "paper": ("strain", "prescribed"),  # eqs. 9-10 with fixed-velocity dummies, as the paper writes
+}
+VISCOSITY_MODELS = ("morris", "strain")
+WALL_VELOCITY_MODELS = ("extrapolated", "prescribed")
+PRECISIONS = ("fp32", "fp64")
+
+#: time-step safety factors: eq. 13 (force), eq. 14 (viscous), acoustic
+FORCE_FACTOR = 0.25
+VISCOUS_FACTOR = 0.125
+ACOUSTIC_FACTOR = 0.25
+
+
+def _positive(name: str, value, allow_none: bool = False) -> None:
+    if value is None and allow_none:
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value) or value <= 0.0:
+        raise ParameterError(f"{name} must be positive and finite, got {value!r}")
+
+
+def _choice(name: str, value, choices) -> None:
+    if value not in choices:
+        raise ParameterError(f"{name} must be one of {', '.join(map(str, choices))}; got {value!r}")
+
+
+@dataclass(frozen=True)
+class FluidParams:
+    """The fluid (defaults: water at 20 C).
+
+    density: reference density rho0 [kg/m^3].
+    viscosity: dynamic viscosity mu [Pa s].
+    bulk_modulus: K of eq. 7 [Pa]; None derives K = rho0 c0^2 (artificial compressibility).
+        The physical value for water, 2.15e9 Pa, is allowed but needs dt ~ 0.25 h / 1466 m/s.
+    sound_speed: c0 [m/s]; None derives it from Morris et al. (1997)'s criteria.
+    """
+
+    density: float = 1000.0
+    viscosity: float = 1.0e-3
+    bulk_modulus: float | None = None
+    sound_speed: float | None = None
+
+    def __post_init__(self):
+        _positive("fluid.density", self.density)
+        _positive("fluid.viscosity", self.viscosity)
+        _positive("fluid.bulk_modulus", self.bulk_modulus, allow_none=True)
+        _positive("fluid.sound_speed", self.sound_speed, allow_none=True)
+        if self.bulk_modulus is not None and self.sound_speed is not None:
+            raise ParameterError("give fluid.bulk_modulus or fluid.sound_speed, not both (K = rho0 c0^2)")
+
+    @property
+    def kinematic_viscosity(self) -> float:
+        """nu = mu / rho0 [m^2/s]."""
+        return self.viscosity / self.density
+
+
+@dataclass(frozen=True)
+class FlowScales:
+    """The scales Morris et al.'s sound-speed criteria need.
+
+    velocity: largest expected speed V [m/s]; length: the length scale L (the gap) [m];
+    body_force: magnitude of the driving acceleration F [m/s^2].
+    """
+
+    velocity: float
+    length: float
+    body_force: float = 0.0
+
+    def __post_init__(self):
+        _positive("scales.velocity", self.velocity)
+        _positive("scales.length", self.length)
+        if not math.isfinite(self.body_force) or self.body_force < 0.0:
+            raise ParameterError(f"scales.body_force must be >= 0 and finite, got {self.body_force!r}")
+
+
+def morris_sound_speed(scales: FlowScales, nu: float, density_variation: float = 0.01) -> float:
+    """c0 [m/s] such that the density varies by ~``density_variation`` (Morris et al. 1997):
+    c0^2 = max(V^2, nu V / L, F L) / delta."""
+    v, length, force = scales.velocity, scales.length, scales.body_force
+    return math.sqrt(max(v * v, nu * v / length, force * length) / density_variation)
+
+
+@dataclass(frozen=True)
+class NumericsParams:
+    """Discretisation and scheme.
+
+    dx: initial particle spacing [m]; h_factor: h = h_factor dx (1.1 in the paper).
+    kernel: "gaussian" (eq. 11), "cubic_spline" or "wendland_c2".
+    viscosity_model: "morris" (default) or "strain" (the paper's eqs. 9-10).
+    wall_velocity: "extrapolated" (Adami et al. 2012, default) or "prescribed" (the paper's).
+    precision: "fp32" (default) or "fp64".
+    dim: 2 (3 is reserved for the 3D solver; the kernels take it as a parameter).
+    fixed_dt: force this step [s] (a warning says which limit it breaks); None: adaptive.
+    density_variation: delta of Morris's sound-speed criteria.
+    repulsion_strength: D of eq. 12 [m^2/s^2]; None: V^2.
+    repulsion_cutoff: r0 of eq. 12 [m]; None: dx.
+    neighbour_skin: extra query radius [m] so the grid need not be rebuilt every step;
+        None: 0.1 dx. The grid is rebuilt once any particle moved half of it.
+    """
+
+    dx: float
+    h_factor: float = 1.1
+    kernel: str = "gaussian"
+    viscosity_model: str = "morris"
+    wall_velocity: str = "extrapolated"
+    precision: str = "fp32"
+    dim: int = 2
+    fixed_dt: float | None = None
+    density_variation: float = 0.01
+    repulsion_strength: float | None = None
+    repulsion_cutoff: float | None = None
+    neighbour_skin: float | None = None
+
+    def __post_init__(self):
+        _positive("numerics.dx", self.dx)
+        _positive("numerics.h_factor", self.h_factor)
+        _choice("numerics.kernel", self.kernel, tuple(smoothing.SUPPORT_FACTOR))
+        _choice("numerics.viscosity_model", self.viscosity_model, VISCOSITY_MODELS)
+        _choice("numerics.wall_velocity", self.wall_velocity, WALL_VELOCITY_MODELS)
+        _choice("numerics.precision", self.precision, PRECISIONS)
+        if self.dim != 2:
+            raise ParameterError(f"numerics.dim must be 2 (the 3D solver is not built yet), got {self.dim!r}")
+        _positive("numerics.fixed_dt", self.fixed_dt, allow_none=True)
+        _positive("numerics.density_variation", self.density_variation)
+        if self.repulsion_strength is not None and (
+            not math.isfinite(self.repulsion_strength) or self.repulsion_strength < 0
+        ):
+            raise ParameterError(f"numerics.repulsion_strength must be >= 0, got {self.repulsion_strength!r}")
+        _positive("numerics.repulsion_cutoff", self.repulsion_cutoff, allow_none=True)
+        if self.neighbour_skin is not None and (not math.isfinite(self.neighbour_skin) or self.neighbour_skin < 0):
+            raise ParameterError(f"numerics.neighbour_skin must be >= 0, got {self.neighbour_skin!r}")
+
+    @classmethod
+    def for_scheme(cls, scheme: str, dx: float, **kwargs) -> "NumericsParams":
+        """Numerics with the viscous term and dummy-velocity model of a named scheme
+        ("default": Morris + extrapolated dummies; "paper": strain rate + prescribed dummies)."""
+        _choice("scheme", scheme, tuple(SCHEMES))
+        viscosity_model, wall_velocity = SCHEMES[scheme]
+        return cls(dx=dx, viscosity_model=viscosity_model, wall_velocity=wall_velocity, **kwargs)
+
+    @property
+    def scheme(self) -> str:
+        for name, pair in SCHEMES.items():
+            if pair == (self.viscosity_model, self.wall_velocity):
+                return name
+        return f"{self.viscosity_model}+{self.wall_velocity}"
+
+    @property
+    def smoothing_length(self) -> float:
+        """h [m]."""
+        return self.h_factor * self.dx
+
+    @property
+    def support_radius(self) -> float:
+        """Kernel support [m] (3h for the Gaussian)."""
+        return smoothing.SUPPORT_FACTOR[self.kernel] * self.smoothing_length
+
+    @property
+    def wall_layers(self) -> int:
+        """Dummy layers a wall needs so a fluid particle next to it has a full support: ceil(support/dx)."""
+        return math.ceil(self.support_radius / self.dx - 1e-9)
+
+
+@dataclass(frozen=True)
+class ResolvedParams:
+    """Everything derived, in SI units; what the solver and the kernels use."""
+
+    fluid: FluidParams
+    numerics: NumericsParams
+    scales: FlowScales
+    body_force: tuple[float, float, float]
+    periodic_x: tuple[float, float] | None  # (x_min, L_x) [m]
+    smoothing_length: float
+    support_radius: float
+    neighbour_skin: float
+    sound_speed: float
+    bulk_modulus: float
+    repulsion_strength: float
+    repulsion_cutoff: float
+
+    @property
+    def viscous_dt_limit(self) -> float:
+        """eq. 14: 0.125 h^2 / nu [s]."""
+        return VISCOUS_FACTOR * self.smoothing_length**2 / self.fluid.kinematic_viscosity
+
+    @property
+    def acoustic_dt_limit(self) -> float:
+        """0.25 h / c0 [s]."""
+        return ACOUSTIC_FACTOR * self.smoothing_length / self.sound_speed
+
+    def force_dt_limit(self, accel_max: float) -> float:
+        """eq. 13: 0.25 sqrt(h / max|a|) [s]."""
+        if not accel_max > 0.0:
+            return math.inf
+        return FORCE_FACTOR * math.sqrt(self.smoothing_length / accel_max)
+
+    def time_step(self, accel_max: float) -> float:
+        """The step [s]: min of eqs. 13, 14 and the acoustic limit, or the forced one."""
+        if self.numerics.fixed_dt is not None:
+            return self.numerics.fixed_dt
+        return min(self.force_dt_limit(accel_max), self.viscous_dt_limit, self.acoustic_dt_limit)
+
+    def check_fixed_dt(self) -> list[str]:
+        """Which static limits a forced dt breaks (also warned about)."""
+        dt = self.numerics.fixed_dt
+        broken = []
+        if dt is None:
+            return broken
+        if dt > self.viscous_dt_limit:
+            broken.append(f"viscous limit 0.125 h^2/nu = {self.viscous_dt_limit:.3e} s (eq. 14)")
+        if dt > self.acoustic_dt_limit:
+            broken.append(f"acoustic limit 0.25 h/c0 = {self.acoustic_dt_limit:.3e} s")
+        force = math.sqrt(sum(c * c for c in self.body_force))
+        if dt > self.force_dt_limit(force):
+            broken.append(f"force limit 0.25 sqrt(h/|F|) = {self.force_dt_limit(force):.3e} s (eq. 13)")
+        return broken
+
+    def to_warp(self):
+        """The kernels' parameter struct, in the run's precision."""
+        from .kernels import dims, structs
+
+        scalar = dims.SCALARS[self.numerics.precision]
+        p = structs.param_struct(scalar)()
+        h = self.smoothing_length
+        p.inv_h = 1.0 / h
+        p.kernel_norm = smoothing.normalisation(self.numerics.kernel, self.numerics.dim, h)
+        p.support = self.support_radius
+        p.query_radius = self.support_radius + self.neighbour_skin
+        p.rho0 = self.fluid.density
+        p.mu = self.fluid.viscosity
+        p.bulk_modulus = self.bulk_modulus
+        p.body_force = wp_vec3(scalar, self.body_force)
+        p.repulsion_strength = self.repulsion_strength
+        p.repulsion_cutoff = self.repulsion_cutoff
+        p.eta2 = 0.01 * h * h
+        if self.periodic_x is not None:
+            p.x_min, p.period = self.periodic_x
+        else:
+            p.x_min, p.period = 0.0, 0.0
+        return p
+
+    def as_dict(self) -> dict:
+        """Plain-type summary for JSON / USD layer data."""
+        return {
+            "fluid": asdict(self.fluid),
+            "numerics": asdict(self.numerics),
+            "scheme": self.numerics.scheme,
+            "scales": asdict(self.scales),
+            "body_force": list(self.body_force),
+            "periodic_x": list(self.periodic_x) if self.periodic_x else None,
+            "smoothing_length": self.smoothing_length,
+            "support_radius": self.support_radius,
+            "sound_speed": self.sound_speed,
+            "bulk_modulus": self.bulk_modulus,
+            "repulsion_strength": self.repulsion_strength,
+            "repulsion_cutoff": self.repulsion_cutoff,
+            "dt_limits": {"viscous": self.viscous_dt_limit, "acoustic": self.acoustic_dt_limit},
+        }
+
+
+def wp_vec3(scalar, values):
+    import warp as wp
+
+    return wp.types.vector(3, scalar)(*[float(v) for v in values])
+
+
+def resolve(
+    fluid: FluidParams,
+    numerics: NumericsParams,
+    scales: FlowScales,
+    body_force=(0.0, 0.0, 0.0),
+    periodic_x: tuple[float, float] | None = None,
+    warn: bool = True,
+) -> ResolvedParams:
+    """Derive h, support, c0, K, D, r0 and check the combination."""
+    body_force = tuple(float(c) for c in body_force) + (0.0,) * (3 - len(body_force))
+    if len(body_force) != 3 or not all(math.isfinite(c) for c in body_force):
+        raise ParameterError(f"body_force must be 2 or 3 finite numbers [m/s^2], got {body_force!r}")
+    nu = fluid.kinematic_viscosity
+    if fluid.bulk_modulus is not None:
+        c0 = math.sqrt(fluid.bulk_modulus / fluid.density)
+    elif fluid.sound_speed is not None:
+        c0 = fluid.sound_speed
+    else:
+        c0 = morris_sound_speed(scales, nu, numerics.density_variation)
+    support = numerics.support_radius
+    skin = 0.1 * numerics.dx if numerics.neighbour_skin is None else numerics.neighbour_skin
+    if periodic_x is not None:
+        x_min, length = (float(v) for v in periodic_x)
+        _positive("periodic_x length", length)
+        if length <= 2.0 * (support + skin):
+            raise ParameterError(
+                f"periodic length {length:.4g} m must exceed twice the support radius plus skin "
+                f"(2 x {support + skin:.4g} m) so that each pair is seen once"
+            )
+        periodic_x = (x_min, length)
+    resolved = ResolvedParams(
+        fluid=fluid,
+        numerics=numerics,
+        scales=scales,
+        body_force=body_force,
+        periodic_x=periodic_x,
+        smoothing_length=numerics.smoothing_length,
+        support_radius=support,
+        neighbour_skin=skin,
+        sound_speed=c0,
+        bulk_modulus=fluid.density * c0 * c0,
+        repulsion_strength=(
+            scales.velocity**2 if numerics.repulsion_strength is None else numerics.repulsion_strength
+        ),
+        repulsion_cutoff=numerics.dx if numerics.repulsion_cutoff is None else numerics.repulsion_cutoff,
+    )
+    broken = resolved.check_fixed_dt()
+    if broken and warn:
+        warnings.warn(f"fixed dt {numerics.fixed_dt:.3e} s breaks: " + "; ".join(broken), stacklevel=2)
+    return resolved
+
+
+__all__ = [
+    "FluidParams",
+    "FlowScales",
+    "NumericsParams",
+    "ResolvedParams",
+    "resolve",
+    "morris_sound_speed",
+    "SCHEMES",
+    "replace",
+    "field",
+]

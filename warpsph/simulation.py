@@ -1,0 +1,130 @@
+"""``Simulation``: a case's particles on a device, its solver, and what users read back."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import warp as wp
+
+from . import builder
+from .cases.base import Case
+from .errors import InstabilityError, ParameterError
+from .kernels import probes
+from .kinds import FLUID, INACTIVE
+from .solver import Solver
+
+
+def check_device(device: str) -> str:
+    """The device name if Warp knows it, else a ParameterError naming what exists."""
+    wp.init()
+    names = [str(d) for d in wp.get_devices()]
+    aliases = {"cuda"} if any(n.startswith("cuda") for n in names) else set()
+    if device not in names and device not in aliases:
+        raise ParameterError(f"unknown device {device!r}; available: {', '.join(names)}")
+    return device
+
+
+class Simulation:
+    """Runs one case.
+
+    device: "cpu" or "cuda[:N]"; threads: CPU threads for chunked launches;
+    capacity: particle slots (None: exactly the case's particles; open boundaries need more).
+    """
+
+    def __init__(self, case: Case, device: str = "cpu", threads: int | None = None,
+                 capacity: int | None = None, profile: bool = False):
+        self.case = case
+        self.params = case.params
+        self.device = check_device(device)
+        self.model, self.state = builder.build(case.particles, case.params, self.device, capacity)
+        self.solver = Solver(self.model, self.state, case.params, case.extent, threads=threads, profile=profile)
+        self._probe = probes.build(self.solver.config)
+
+    # -- running --------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.state.time
+
+    @property
+    def steps(self) -> int:
+        return self.state.step
+
+    @property
+    def n_particles(self) -> int:
+        return int(np.count_nonzero(self.state.kind.numpy() != INACTIVE))
+
+    def step(self, dt_max: float | None = None) -> float:
+        return self.solver.step(dt_max)
+
+    def advance_to(self, t_end: float, callback=None, check_every: int = 200) -> None:
+        """Step until ``time`` reaches ``t_end`` [s], shortening the last step to land on it.
+        ``callback(sim)`` runs after each step; every ``check_every`` steps the state is
+        checked for NaN/Inf (the check costs a readback)."""
+        if not t_end > self.time - 1e-15:
+            raise ParameterError(f"end time {t_end!r} s is before the current time {self.time!r} s")
+        while self.time < t_end * (1.0 - 1e-12):
+            self.solver.step(t_end - self.time)
+            if callback is not None:
+                callback(self)
+            if check_every and self.steps % check_every == 0:
+                self.check_finite()
+        self.check_finite()
+
+    def check_finite(self) -> None:
+        """Raise InstabilityError naming the first particle with a non-finite field."""
+        active = self.state.kind.numpy() != INACTIVE
+        for name in ("x", "v", "drho"):
+            values = getattr(self.state, name).numpy()
+            bad = active & ~np.isfinite(values.reshape(len(values), -1)).all(axis=1)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise InstabilityError(
+                    f"non-finite {name} at particle {i} (kind {int(self.state.kind.numpy()[i])}, "
+                    f"position {self.state.x.numpy()[i][:2]}) at t = {self.time:.6g} s, step {self.steps}; "
+                    f"likely cause: time step too large for the sound speed or the forces "
+                    f"(dt = {self.solver.last_dt:.3e} s, c0 = {self.params.sound_speed:.3e} m/s)"
+                )
+
+    # -- reading back ---------------------------------------------------------------------
+    def sample_velocity(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """SPH velocity (M, 3) [m/s] at points (M, 2|3) [m] and the kernel weight (M,) there."""
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.shape[1] == 2:
+            pts = np.column_stack([pts, np.zeros(len(pts))])
+        k = self.solver.kernels
+        points_wp = wp.array(pts, dtype=k.types.vec3, device=self.device)
+        velocity = wp.zeros(len(pts), dtype=k.types.vec3, device=self.device)
+        weight = wp.zeros(len(pts), dtype=k.types.scalar, device=self.device)
+        s, m = self.state, self.model
+        self.solver.ensure_grid()
+        self.solver.update_wall_velocities()
+        wp.launch(self._probe, len(pts), device=self.device,
+                  inputs=[self.solver.grid.id, s.x, s.v, s.drho, s.kind, m.mass, self.solver.wp_params,
+                          points_wp, velocity, weight])
+        return velocity.numpy().astype(np.float64), weight.numpy().astype(np.float64)
+
+    def profile(self, x: float | None = None, y=None) -> tuple[np.ndarray, np.ndarray]:
+        """(y, u_x(y)) on the line x (default: the case's probe line) [m], [m/s]."""
+        x = self.case.probe_x if x is None else x
+        y = self.case.probe_y if y is None else np.asarray(y, dtype=np.float64)
+        u, _ = self.sample_velocity(np.column_stack([np.full(len(y), x), y]))
+        return y, u[:, 0]
+
+    def frame(self) -> dict:
+        """The state as plain numpy for the writers: time, position, velocity, density, pressure, kind."""
+        s = self.state
+        return {
+            "time": self.time,
+            "position": s.x.numpy().astype(np.float64),
+            "velocity": s.v.numpy().astype(np.float64),
+            "density": self.params.fluid.density + s.drho.numpy().astype(np.float64),
+            "pressure": s.pressure.numpy().astype(np.float64),
+            "kind": s.kind.numpy().astype(np.int32),
+        }
+
+    def fluid_count(self) -> int:
+        return int(np.count_nonzero(self.state.kind.numpy() == FLUID))
+
+    def close(self) -> None:
+        self.solver.close()
