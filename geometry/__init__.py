@@ -1,0 +1,16 @@
+"""Geometry for warpsph: wall curves, flow domains and SPH particle sets (plain numpy).
+
+Units are SI (metres).  See docs/geometry.md for the conventions.
+"""
+from .cases import (asymmetric_intersection, from_polylines, orthogonal_intersection, parallel_plates,
+                    varying_aperture)
+from .curves import WallCurve, load_wall_curves
+from .domain import FlowDomain, Port, PortSpec, build_domain, coverage_holes
+from .errors import GeometryError
+from .sampling import ParticleSet
+
+__all__ = [
+    "GeometryError", "WallCurve", "load_wall_curves", "ParticleSet", "Port", "PortSpec", "FlowDomain",
+    "build_domain", "coverage_holes", "parallel_plates", "varying_aperture", "orthogonal_intersection",
+    "asymmetric_intersection", "from_polylines",
+]

@@ -1,0 +1,145 @@
+"""Benchmark and user flow domains of the paper (SI units, metres).
+
+Every builder takes the particle spacing dx [m] and the number of dummy /
+port layers n_layers, returns a checked :class:`FlowDomain`.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .curves import WallCurve, load_wall_curves
+from .domain import FlowDomain, PortSpec, build_domain
+from .errors import GeometryError, fmt_xy
+
+
+def parallel_plates(length: float = 5e-3, aperture: float = 1e-3, dx: float = 2.5e-5,
+                    n_layers: int = 4) -> FlowDomain:
+    """Walls y = 0 and y = aperture for x in [0, length]; inlet 'left' at x = 0 (+x), outlet 'right'."""
+    lower = WallCurve.from_points([[0.0, 0.0], [length, 0.0]], name="lower wall")
+    upper = WallCurve.from_points([[0.0, aperture], [length, aperture]], name="upper wall")
+    return _channel(lower, upper, dx, n_layers, "parallel_plates")
+
+
+def varying_aperture(a: float, length: float = 3e-3, dx: float = 2.5e-5, n_layers: int = 4,
+                     n_samples: int | None = None) -> FlowDomain:
+    """Paper eq. 17: y_lower = a cos(2000 pi x + 0.00025), y_upper = 0.00075 - y_lower [m].
+
+    x in [0, length] (3 periods over 3 mm); inlet 'left', outlet 'right'.
+    a = 0 gives parallel plates of aperture 0.75 mm.  The curves are sampled
+    at n_samples points (default 8 per dx) before resampling at dx.
+    """
+    n = n_samples or 8 * int(np.ceil(length / dx)) + 1
+
+    def y_lower(x):
+        return a * np.cos(2000.0 * np.pi * x + 0.00025)
+
+    lower = WallCurve.from_function(y_lower, 0.0, length, n, name="lower wall")
+    upper = WallCurve.from_function(lambda x: -y_lower(x) + 0.00075, 0.0, length, n, name="upper wall")
+    return _channel(lower, upper, dx, n_layers, f"varying_aperture(a={a:g})")
+
+
+def _channel(lower: WallCurve, upper: WallCurve, dx, n_layers, name) -> FlowDomain:
+    """Two walls from left to right, inlet 'left' joins their first points, outlet 'right' their last."""
+    ports = [PortSpec(tuple(lower.points[0]), tuple(upper.points[0]), "inlet", "left"),
+             PortSpec(tuple(lower.points[-1]), tuple(upper.points[-1]), "outlet", "right")]
+    return build_domain([lower, upper], ports, dx, n_layers, name, lattice_origin=(0.0, 0.0))
+
+
+def orthogonal_intersection(width: float = 0.5e-3, branch_length: float = 1e-3, dx: float = 2.5e-5,
+                            n_layers: int = 4) -> FlowDomain:
+    """A cross centred at the origin: branches left, right, up, down of the given width.
+
+    Each branch runs branch_length beyond the central width x width square;
+    inlets 'left' (+x) and 'down' (+y), outlets 'right' and 'up'.  The
+    particle sets are symmetric about the diagonal y = x.
+    """
+    return _intersection(0.0, width, branch_length, dx, n_layers, "orthogonal_intersection")
+
+
+def asymmetric_intersection(alpha_deg: float, width: float = 0.5e-3, branch_length: float = 1e-3,
+                            dx: float = 2.5e-5, n_layers: int = 4) -> FlowDomain:
+    """The orthogonal intersection with the RIGHT branch rotated by alpha_deg CLOCKWISE about the centre.
+
+    The right branch turns down, back toward the 'down' inlet, so its axis
+    is (cos a, -sin a) and the angle between it and the down branch is
+    90 - alpha: flow from both inlets must turn sharply to leave right, so
+    more of it leaves through 'up' (the paper's Fig. 10 at alpha = 45).
+    The outlet 'right' is perpendicular to the rotated axis, branch_length
+    beyond the centre square's half width.  alpha must leave the rotated
+    branch's lower wall meeting the down branch before the 'down' inlet.
+    """
+    return _intersection(float(alpha_deg), width, branch_length, dx, n_layers,
+                         f"asymmetric_intersection(alpha={alpha_deg:g})")
+
+
+def _intersection(alpha_deg, width, branch_length, dx, n_layers, name) -> FlowDomain:
+    h = 0.5 * width
+    E = h + branch_length
+    al = np.radians(alpha_deg)
+    if not 0.0 <= alpha_deg < 90.0:
+        raise GeometryError(f"{name}: alpha must be in [0, 90) degrees, got {alpha_deg}")
+    u = np.array([np.cos(al), -np.sin(al)])               # rotated right-branch axis
+    nrm = np.array([np.sin(al), np.cos(al)])              # its left normal
+    y_up = h * (1.0 - np.sin(al)) / np.cos(al)             # upper wall meets x = h
+    y_low = -h * (1.0 + np.sin(al)) / np.cos(al)           # lower wall meets x = h
+    if alpha_deg == 0.0:
+        y_up, y_low = h, -h                                # exact for the symmetric cross
+    if y_low <= -E + 4 * dx:
+        raise GeometryError(
+            f"{name}: the rotated right branch's lower wall meets the down branch at "
+            f"{fmt_xy((h, y_low))}, beyond the 'down' inlet at y = {-E:.3e} m: alpha is too large")
+    arm_lo, arm_hi = E * u - h * nrm, E * u + h * nrm
+    if alpha_deg == 0.0:
+        arm_lo, arm_hi = np.array([E, -h]), np.array([E, h])
+    walls = [
+        WallCurve.from_points([[-E, -h], [-h, -h], [-h, -E]], name="lower-left wall"),
+        WallCurve.from_points([[h, -E], [h, y_low], arm_lo], name="lower-right wall"),
+        WallCurve.from_points([arm_hi, [h, y_up], [h, E]], name="upper-right wall"),
+        WallCurve.from_points([[-h, E], [-h, h], [-E, h]], name="upper-left wall"),
+    ]
+    ports = [PortSpec((-E, h), (-E, -h), "inlet", "left"),
+             PortSpec((-h, -E), (h, -E), "inlet", "down"),
+             PortSpec(tuple(arm_lo), tuple(arm_hi), "outlet", "right"),
+             PortSpec((h, E), (-h, E), "outlet", "up")]
+    # lattice origin on the diagonal keeps the cross symmetric about y = x
+    return build_domain(walls, ports, dx, n_layers, name, lattice_origin=(-h, -h))
+
+
+def _as_curve(c, what: str) -> WallCurve:
+    if isinstance(c, WallCurve):
+        return c.renamed(what) if c.name == "wall" else c
+    if isinstance(c, (str, Path)):
+        curves = load_wall_curves(c, name=f"{what} ({c})")
+        if len(curves) != 1:
+            raise GeometryError(f"{what} ({c}): expected one curve in the file, found {len(curves)}")
+        return curves[0]
+    return WallCurve.from_points(c, name=what)
+
+
+def _as_ports(segs, kind: str) -> list[PortSpec]:
+    items = segs.items() if isinstance(segs, dict) else ((f"{kind} {i}", s) for i, s in enumerate(segs))
+    out = []
+    for nm, s in items:
+        s = np.asarray(s, dtype=float)
+        if s.shape != (2, 2) or not np.isfinite(s).all():
+            raise GeometryError(f"{kind} '{nm}': expected a segment ((x0, y0), (x1, y1)), got {s.tolist()}")
+        out.append(PortSpec(tuple(s[0]), tuple(s[1]), kind, str(nm)))
+    return out
+
+
+def from_polylines(lower, upper, inlets, outlets, dx: float = 2.5e-5, n_layers: int = 4,
+                   name: str = "from_polylines", obstacles=(), lattice_origin=None) -> FlowDomain:
+    """A user channel from two wall curves and port segments.
+
+    lower, upper: WallCurve, an (M, 2) array or a file path (see load_wall_curves)
+    inlets, outlets: lists of segments ((x0, y0), (x1, y1)) [m] or dicts name -> segment;
+        each segment must join an end of the lower wall to an end of the upper wall.
+    obstacles: closed WallCurve objects (grains) inside the channel.
+    """
+    lo = _as_curve(lower, "lower wall")
+    up = _as_curve(upper, "upper wall")
+    ports = _as_ports(inlets, "inlet") + _as_ports(outlets, "outlet")
+    return build_domain([lo, up], ports, dx, n_layers, name, obstacles=obstacles,
+                        lattice_origin=lattice_origin)
