@@ -91,11 +91,15 @@ def build(
         wp.copy(target, wp.array(full.astype(np_scalar if values.dtype.kind == "f" else values.dtype),
                                  dtype=target.dtype, device=device))
 
+    # dummies start at their prescribed velocity (the extrapolated model overwrites it per stage)
+    velocity = particles.velocity.copy()
+    walls = particles.kind == int(ParticleKind.WALL)
+    velocity[walls] = particles.wall_velocity[walls]
     rho0 = params.fluid.density
     fill(model.mass, rho0 * particles.volume, 0.0)
     fill(model.wall_velocity, particles.wall_velocity, 0.0)
     fill(state.x, particles.position, 0.0)
-    fill(state.v, particles.velocity, 0.0)
+    fill(state.v, velocity, 0.0)
     fill(state.kind, particles.kind, INACTIVE)
     for name in ("x", "v"):
         wp.copy(getattr(state, name + "_saved"), getattr(state, name))

@@ -97,6 +97,12 @@ class Solver:
         self.accel_max = 0.0
         self.speed_max = 0.0
         self.steps_since_build = 0
+        #: callables(solver) run before each rate evaluation, after the wall velocities
+        #: (e.g. exit-layer velocities from the neighbouring fluid)
+        self.stage_hooks: list = []
+        #: callables(solver, dt) run after the corrector (e.g. open-boundary kind transitions,
+        #: which call request_rebuild() when they create particles)
+        self.step_hooks: list = []
 
         k, s, m, P, g = self.kernels, state, model, self.wp_params, self.grid.id
         rec = self.launcher.record
@@ -182,6 +188,8 @@ class Solver:
     def _rates(self, launches) -> None:
         if self.launch_walls is not None:
             self.profile("wall_velocity", self.launch_walls)
+        for hook in self.stage_hooks:
+            self.profile("boundaries", hook, self)
         for launch in launches:
             self.profile(launch.kernel.key, launch)
 
@@ -207,6 +215,8 @@ class Solver:
         prof("predictor", self.launch_predictor)
         self._rates(self.launch_rates_star)
         prof("corrector", self.launch_corrector)
+        for hook in self.step_hooks:
+            prof("boundaries", hook, self, dt)
         self.state.time += dt
         self.state.step += 1
         self.steps_since_build += 1
