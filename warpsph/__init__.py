@@ -1,5 +1,10 @@
 """warpsph: weakly compressible SPH for viscous flow in rough rock fractures, in NVIDIA Warp."""
 
+import warp as _wp
+
+# Warp's start-up and module-load lines would interleave with tables and JSON on stdout
+_wp.config.quiet = True
+
 from .builder import ParticleArrays
 from .cases import Case, couette, poiseuille
 from .errors import CapacityError, InstabilityError, ParameterError

@@ -1,0 +1,151 @@
+"""Validation runs against analytic solutions: Couette and Poiseuille flow (section 4.1).
+
+``validate_channel`` runs a case, samples the velocity profile on the line x = 0.5 mm at the
+paper's times (0.0225, 0.045, 0.1125 s) and at steady state, and compares it with Morris et
+al. (1997)'s series. The result is a plain dict (the CLI's ``--json``), written as the run
+goes so that it is valid JSON even if the run stops early.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+from . import analytic
+
+#: the paper's sampling times [s] (Fig. 2); "steady" is added at analytic.steady_time(tol)
+PROFILE_TIMES = (0.0225, 0.045, 0.1125)
+STEADY_TOLERANCE = 1.0e-4
+
+
+def relative_errors(u_sph: np.ndarray, u_exact: np.ndarray) -> tuple[float, float]:
+    """(||u_sph - u_exact||_2 / ||u_exact||_2, max|u_sph - u_exact| / max|u_exact|)."""
+    diff = np.asarray(u_sph) - np.asarray(u_exact)
+    return (float(np.linalg.norm(diff) / np.linalg.norm(u_exact)),
+            float(np.abs(diff).max() / np.abs(u_exact).max()))
+
+
+def write_json_atomic(path, data: dict) -> None:
+    """Write JSON to a temporary file beside ``path`` and rename it into place."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1, allow_nan=False, default=_json_default))
+    os.replace(tmp, path)
+
+
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def sample_times(case_name: str, case, end_time: float | None) -> list[tuple[str, float, float]]:
+    """[(label, run time [s], time of the exact solution [s] (inf: steady))]."""
+    nu = case.info["kinematic_viscosity"]
+    t_steady = analytic.steady_time(case_name, nu, case.info["gap"], STEADY_TOLERANCE)
+    times = [(f"{t:g}", t, t) for t in PROFILE_TIMES] + [("steady", t_steady, math.inf)]
+    if end_time is None:
+        return times
+    kept = [entry for entry in times if entry[1] <= end_time * (1 + 1e-12)]
+    if not kept or kept[-1][1] < end_time * (1 - 1e-12):
+        kept.append((f"{end_time:g}", end_time, end_time))
+    return kept
+
+
+def validate_channel(
+    case_name: str,
+    n_across: int = 40,
+    scheme: str = "default",
+    precision: str = "fp32",
+    device: str = "cpu",
+    end_time: float | None = None,
+    threads: int | None = None,
+    json_path=None,
+    log=print,
+    **case_kwargs,
+) -> dict:
+    """Run the periodic Couette or Poiseuille case and compare profiles with the series.
+
+    Returns {"case", "scheme", "particles", "steps", "wall_time_s", "particle_steps_per_s",
+    "dt", "profiles": [{"t", "label", "y", "u_sph", "u_exact", "l2_rel_error",
+    "linf_rel_error"}], ...}; with ``json_path`` the same dict is (re)written after each
+    profile and on error (then with "error").
+    """
+    from .. import cases
+    from ..params import ParameterError
+    from ..simulation import Simulation
+
+    builders = {"poiseuille": cases.poiseuille, "couette": cases.couette}
+    if case_name not in builders:
+        raise ParameterError(f"unknown validation case {case_name!r}; choose one of {sorted(builders)}")
+    if end_time is not None and not (isinstance(end_time, (int, float)) and end_time > 0 and math.isfinite(end_time)):
+        raise ParameterError(f"end time must be positive, got {end_time!r}")
+    result = {"case": case_name, "scheme": scheme, "precision": precision, "device": device,
+              "particles": 0, "steps": 0, "wall_time_s": 0.0, "particle_steps_per_s": 0.0,
+              "dt": None, "profiles": [], "complete": False}
+
+    def save():
+        if json_path is not None:
+            write_json_atomic(json_path, result)
+
+    start = time.perf_counter()
+    sim = None
+    try:
+        case = builders[case_name](n_across=n_across, scheme=scheme, precision=precision, **case_kwargs)
+        result["n_across"] = n_across
+        result["parameters"] = case.params.as_dict()
+        schedule = sample_times(case_name, case, end_time)
+        sim = Simulation(case, device=device, threads=threads)
+        result["particles"] = sim.n_particles
+        result["threads"] = sim.solver.launcher.threads
+        save()
+        compute_time = 0.0
+        for label, t_run, t_exact in schedule:
+            t0 = time.perf_counter()
+            sim.advance_to(t_run)
+            compute_time += time.perf_counter() - t0
+            y, u = sim.profile()
+            u_exact = case.exact(y, t_exact)
+            l2, linf = relative_errors(u, u_exact)
+            result["profiles"].append({"t": t_run, "label": label, "t_exact": None if math.isinf(t_exact) else t_exact,
+                                       "y": y.tolist(), "u_sph": u.tolist(), "u_exact": u_exact.tolist(),
+                                       "l2_rel_error": l2, "linf_rel_error": linf})
+            result.update(steps=sim.steps, dt=sim.solver.last_dt, wall_time_s=time.perf_counter() - start,
+                          compute_time_s=compute_time,
+                          particle_steps_per_s=sim.n_particles * sim.steps / max(compute_time, 1e-12))
+            if log:
+                log(f"  t = {t_run:<9.4g} ({label:>7})  L2 = {l2:8.4%}  Linf = {linf:8.4%}  steps = {sim.steps}")
+            save()
+        result["complete"] = True
+        save()
+        return result
+    except BaseException as exc:
+        result["error"] = f"{type(exc).__name__}: {exc}"
+        result["wall_time_s"] = time.perf_counter() - start
+        if not isinstance(exc, (KeyboardInterrupt, ParameterError)):
+            result["traceback"] = traceback.format_exc(limit=5)
+        save()
+        raise
+    finally:
+        if sim is not None:
+            sim.close()
+
+
+def format_table(result: dict) -> str:
+    """The profile errors as a text table."""
+    lines = [f"{result['case']} ({result['scheme']} scheme, {result.get('n_across', '?')} across, "
+             f"{result['particles']} particles, {result['steps']} steps, "
+             f"{result['particle_steps_per_s']:.3g} particle-steps/s)",
+             f"{'time [s]':>10} {'label':>8} {'L2 error':>10} {'Linf error':>11}"]
+    for p in result["profiles"]:
+        lines.append(f"{p['t']:>10.4g} {p['label']:>8} {p['l2_rel_error']:>10.4%} {p['linf_rel_error']:>11.4%}")
+    return "\n".join(lines)
