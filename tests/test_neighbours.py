@@ -1,0 +1,212 @@
+"""Neighbour search: warpsph.neighbours.NeighbourGrid (cell = query radius) queried exactly
+as warpsph/kernels/passes.py does (x-images from passes.image_point when periodic, distance
+re-checked against the support), against a brute-force cKDTree search."""
+
+import functools
+
+import numpy as np
+import pytest
+import warp as wp
+from scipy.spatial import cKDTree
+
+from warpsph.kernels import passes, structs
+from warpsph.neighbours import NeighbourGrid
+
+MAX_NEIGHBOURS = 96
+
+
+@functools.lru_cache(maxsize=None)
+def _search_kernel(precision, periodic):
+    k = passes.build(passes.KernelConfig(precision=precision, periodic=periodic))
+    scalar, vec3, Params = k.types.scalar, k.types.vec3, k.Params
+    image_point = k.image_point
+    n_images = 3 if periodic else 1
+
+    @wp.kernel(module="unique")
+    def search(grid: wp.uint64, x: wp.array(dtype=vec3), P: Params,
+               count: wp.array(dtype=wp.int32), nbr: wp.array2d(dtype=wp.int32),
+               candidates: wp.array(dtype=wp.int32)):
+        i = wp.tid()
+        support2 = P.support * P.support
+        c = int(0)
+        seen = int(0)
+        for image in range(n_images):
+            q, needed = image_point(x[i], image, P)
+            if needed:
+                for j in wp.hash_grid_query(grid, q, P.query_radius):
+                    seen += 1
+                    if j == i:
+                        continue
+                    d = q - x[j]
+                    if wp.dot(d, d) >= support2:
+                        continue
+                    if c < MAX_NEIGHBOURS:
+                        nbr[i, c] = j
+                    c += 1
+        count[i] = c
+        candidates[i] = seen
+
+    @wp.kernel(module="unique")
+    def images(x: wp.array(dtype=vec3), P: Params, q: wp.array2d(dtype=vec3), needed: wp.array2d(dtype=wp.int32)):
+        i = wp.tid()
+        for image in range(3):
+            p, n = image_point(x[i], image, P)
+            q[i, image] = p
+            needed[i, image] = wp.where(n, 1, 0)
+
+    return k, search, images
+
+
+def _params(precision, support, skin, period):
+    scalar = wp.float64 if precision == "fp64" else wp.float32
+    P = structs.param_struct(scalar)()
+    P.support = support
+    P.query_radius = support + skin
+    P.x_min = 0.0
+    P.period = period
+    return P
+
+
+def grid_neighbours(points, support, skin, period, precision="fp64"):
+    """Per-particle neighbour sets from the Warp hash-grid query (as passes.py does it)."""
+    periodic = period > 0
+    k, search, _ = _search_kernel(precision, periodic)
+    np_scalar = np.float64 if precision == "fp64" else np.float32
+    n = len(points)
+    x = wp.array(points.astype(np_scalar), dtype=k.types.vec3, device="cpu")
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    grid = NeighbourGrid(k.types.scalar, support + skin, lo, hi, 2, "cpu")
+    grid.build(x)
+    assert grid.query_radius == pytest.approx(support + skin)  # cell size = query radius
+    count = wp.zeros(n, dtype=wp.int32, device="cpu")
+    nbr = wp.full((n, MAX_NEIGHBOURS), -1, dtype=wp.int32, device="cpu")
+    cand = wp.zeros(n, dtype=wp.int32, device="cpu")
+    wp.launch(search, n, inputs=[grid.id, x, _params(precision, support, skin, period), count, nbr, cand],
+              device="cpu")
+    count, nbr, cand = count.numpy(), nbr.numpy(), cand.numpy()
+    assert count.max() <= MAX_NEIGHBOURS
+    lists = [nbr[i, : count[i]] for i in range(n)]
+    return count, lists, cand
+
+
+def brute_neighbours(points, support, period):
+    """Exact neighbour sets r_ij < support (minimum image along x when periodic)."""
+    pts = points[:, :2].copy()
+    if period > 0:
+        pts[:, 0] = np.mod(pts[:, 0], period)
+        tree = cKDTree(pts, boxsize=[period, 1e30])  # periodic in x only
+    else:
+        tree = cKDTree(pts)
+    # query_ball_point includes r <= support; remove exact ties below (none in these sets)
+    out = []
+    for i, js in enumerate(tree.query_ball_point(pts, support)):
+        d = pts[js] - pts[i]
+        if period > 0:
+            d[:, 0] -= period * np.round(d[:, 0] / period)
+        r = np.hypot(d[:, 0], d[:, 1])
+        out.append(set(int(j) for j, rr in zip(js, r) if j != i and rr < support))
+    return out
+
+
+def random_points(n, length, height, seed):
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(0, length, n), rng.uniform(0, height, n), np.zeros(n)])
+
+
+def lattice_points(nx, ny, dx):
+    xs = (np.arange(nx) + 0.5) * dx
+    ys = (np.arange(ny) + 0.5) * dx
+    gx, gy = np.meshgrid(xs, ys)
+    return np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
+
+
+def _compare(points, support, skin, period, precision="fp64"):
+    count, lists, cand = grid_neighbours(points, support, skin, period, precision)
+    expected = brute_neighbours(points, support, period)
+    for i, (got, exp) in enumerate(zip(lists, expected)):
+        assert len(set(got.tolist())) == len(got), f"particle {i}: a neighbour counted twice: {sorted(got)}"
+        assert set(got.tolist()) == exp, f"particle {i}: missing {exp - set(got)}, extra {set(got) - exp}"
+    return count, cand
+
+
+DX = 1.0e-3
+SUPPORT = 3.3 * DX  # the Gaussian at h = 1.1 dx
+SKIN = 0.1 * DX
+
+
+@pytest.mark.parametrize("period", [0.0, 24 * DX])
+def test_random_points(period):
+    """~300 random points; periodic: L = 24 dx > 2 (support + skin) = 6.8 dx."""
+    pts = random_points(300, 24 * DX, 12 * DX, seed=3)
+    count, cand = _compare(pts, SUPPORT, SKIN, period)
+    assert count.mean() > 20  # the test is not vacuous: ~pi (3.3)^2 ~ 34 neighbours each
+    assert np.all(cand >= count)
+
+
+@pytest.mark.parametrize("period", [0.0, 20 * DX])
+def test_lattice(period):
+    """A lattice like the channel's: every interior particle has the same neighbour count
+    (the lattice points with 0 < r < 3.3 dx: 36), and with a period
+    every particle is interior along x."""
+    pts = lattice_points(20, 12, DX)
+    count, _ = _compare(pts, SUPPORT, SKIN, period)
+    interior = np.flatnonzero((pts[:, 1] > SUPPORT) & (pts[:, 1] < 12 * DX - SUPPORT))
+    if period:
+        assert np.all(count[interior] == count[interior[0]])
+    # number of lattice points (a, b) != 0 with a^2 + b^2 < 3.3^2
+    a = np.arange(-4, 5)
+    expect = int(np.count_nonzero((a[:, None] ** 2 + a[None, :] ** 2 < 3.3**2))) - 1
+    mid = np.flatnonzero((np.abs(pts[:, 0] - 10 * DX) < DX) & (np.abs(pts[:, 1] - 6 * DX) < DX))
+    assert np.all(count[mid] == expect)
+
+
+def test_random_points_fp32_periodic():
+    """fp32 query on random points: sets equal the float64 brute force except for pairs
+    whose distance is within fp32 rounding (~1e-6 relative) of the support; there are none
+    in this sample (checked)."""
+    pts = random_points(300, 24 * DX, 12 * DX, seed=5)
+    expected = brute_neighbours(pts, SUPPORT, 24 * DX)
+    d = pts[:, None, :2] - pts[None, :, :2]
+    d[..., 0] -= 24 * DX * np.round(d[..., 0] / (24 * DX))
+    r = np.hypot(d[..., 0], d[..., 1])
+    assert np.min(np.abs(r - SUPPORT)) > 1e-5 * SUPPORT  # no near-ties in this sample
+    _compare(pts, SUPPORT, SKIN, 24 * DX, precision="fp32")
+    assert sum(len(e) for e in expected) > 0
+
+
+def test_points_at_the_periodic_ends():
+    """Particles just inside x_min and just below x_min + L see each other across the end."""
+    L = 10 * DX
+    pts = np.array([[1e-9, 0.0, 0.0], [L - 1e-9, 0.0, 0.0], [0.5 * L, 0.0, 0.0],
+                    [L - 0.5 * SUPPORT, 0.0, 0.0], [0.4 * SUPPORT, 0.0, 0.0]])
+    count, lists, _ = grid_neighbours(pts, SUPPORT, SKIN, L)
+    assert set(lists[0].tolist()) == {1, 3, 4}
+    assert set(lists[1].tolist()) == {0, 3, 4}
+    assert set(lists[2].tolist()) == set()
+    # without periodicity the ends do not see each other
+    _, lists_np, _ = grid_neighbours(pts, SUPPORT, SKIN, 0.0)
+    assert set(lists_np[0].tolist()) == {4}
+
+
+def test_image_point():
+    """image 0 is x itself (always needed); image 1 is x + L, needed iff x - query < x_min;
+    image 2 is x - L, needed iff x + query >= x_min + L."""
+    k, _, images = _search_kernel("fp64", True)
+    L, qr = 10.0, 1.5
+    P = _params("fp64", 1.4, 0.1, L)
+    P.x_min = -2.0
+    xs = np.array([-2.0, -0.6, -0.4, 3.0, 6.5, 6.6, 7.9])
+    pts = np.column_stack([xs, np.full(len(xs), 0.25), np.zeros(len(xs))])
+    x = wp.array(pts, dtype=k.types.vec3, device="cpu")
+    q = wp.zeros((len(xs), 3), dtype=k.types.vec3, device="cpu")
+    needed = wp.zeros((len(xs), 3), dtype=wp.int32, device="cpu")
+    wp.launch(images, len(xs), inputs=[x, P, q, needed], device="cpu")
+    q, needed = q.numpy(), needed.numpy()
+    np.testing.assert_array_equal(q[:, 0], pts)
+    np.testing.assert_array_equal(q[:, 1, 0], xs + L)
+    np.testing.assert_array_equal(q[:, 2, 0], xs - L)
+    np.testing.assert_array_equal(q[:, 1:, 1], 0.25)
+    np.testing.assert_array_equal(needed[:, 0], 1)
+    np.testing.assert_array_equal(needed[:, 1], (xs - qr < -2.0).astype(int))
+    np.testing.assert_array_equal(needed[:, 2], (xs + qr >= -2.0 + L).astype(int))
+    assert needed[:, 1].sum() == 2 and needed[:, 2].sum() == 3  # both branches exercised (6.5 + 1.5 >= 8)
