@@ -180,6 +180,8 @@ def load_wall_curves(path, scale: float = 1.0, name: str | None = None) -> list[
     label = name or str(path)
     if not path.is_file():
         raise GeometryError(f"wall file {path}: does not exist")
+    if path.stat().st_size == 0:
+        raise GeometryError(f"wall file {path}: is empty (0 bytes)")
     suffix = path.suffix.lower()
     try:
         if suffix in (".dxf", ".svg"):

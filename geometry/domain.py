@@ -28,7 +28,7 @@ SUPPORT_RADIUS = 3.3
 MIN_APERTURE = 4.0
 #: every point of the dummy band must have a wall/port particle within this [dx]
 #: (a complete square layering at dx leaves at most 0.707 dx)
-HOLE_RADIUS = 0.8
+HOLE_RADIUS = 0.85
 #: dummies nearer than this [dx] to any wall line are dropped
 DUMMY_WALL_CLEARANCE = 0.3
 #: check tolerance on the dx/2 clearances
@@ -172,20 +172,24 @@ def build_domain(walls, ports, dx: float, n_layers: int = 4, name: str = "domain
         if w.closed:
             raise GeometryError(f"{w.name}: a closed wall curve cannot bound a channel; pass it as an obstacle")
     obstacles = [o.require_closed() for o in obstacles]
-    loop = _chain(walls, list(ports), tol=0.5 * dx)
+    ports = list(ports)
+    loop = _chain(walls, ports, tol=0.5 * dx)
+    # groups follow the order the caller gave walls and ports in, not the loop order
+    order = {id(o): i for i, o in enumerate(walls)}
+    order.update({id(o): i for i, o in enumerate(ports)})
     # orient counter-clockwise: the fluid is left of every part
     poly = np.vstack([pts[:-1] for _, _, pts in loop])
     if signed_area(poly) < 0:
         loop = [(kind, obj, pts[::-1]) for kind, obj, pts in reversed(loop)]
-    wall_objs, port_specs = [], []
+    wall_objs, port_specs = [None] * len(walls), [None] * len(ports)
     seq = []                                            # ("wall"|"port", index) around the loop
     for kind, obj, pts in loop:
+        i = order[id(obj)]
+        seq.append((kind, i))
         if kind == "wall":
-            seq.append(("wall", len(wall_objs)))
-            wall_objs.append(WallCurve(pts, False, obj.name).resampled(dx))
+            wall_objs[i] = WallCurve(pts, False, obj.name).resampled(dx)
         else:
-            seq.append(("port", len(port_specs)))
-            port_specs.append((obj, pts[0].copy(), pts[-1].copy()))
+            port_specs[i] = (obj, pts[0].copy(), pts[-1].copy())
     for o in obstacles:                                 # fluid outside: clockwise
         o = o.resampled(dx)
         wall_objs.append(o if signed_area(o.points) < 0 else o.reversed())
@@ -483,9 +487,9 @@ def coverage_holes(dom: FlowDomain, radius_dx: float = SUPPORT_RADIUS):
 
     For every fluid particle within one support radius of a wall line, the
     fluid lattice continued into its support gives probe sites; those
-    outside the fluid region and within the dummy band (distance to a wall
-    line <= (n_layers - 1/2) dx, or inside an entry/exit box up to the last
-    port layer) should each have a wall or port particle nearby.  Sites inside
+    outside the fluid region and within the dummy band (distance to the wall
+    lines in [dx/2, (n_layers - 1/2) dx], or inside an entry/exit box up to
+    the last port layer) should each have a wall or port particle nearby.  Sites inside
     the fluid left empty by the lattice next to an oblique wall are skipped.
     Returns (probe points (P, 2), distance to the nearest wall/port particle (P,),
     index into dom.fluid of the particle whose support it is (P,)).
@@ -503,13 +507,16 @@ def coverage_holes(dom: FlowDomain, radius_dx: float = SUPPORT_RADIUS):
     sites, owner = sites * (1e-6 * dx), owner[idx]
     band = (dom.n_layers - 0.5) * dx * (1 + CHECK_RTOL)
     dw, _, _ = nearest_segment(sites, a, b, band)
-    probe = np.isfinite(dw)
+    # sites nearer than dx/2 to a wall line are not probed: the first layer
+    # sits at dx/2, and a sharp solid wedge has no room for dummies at its tip
+    in_band = np.isfinite(dw) & (dw >= 0.5 * dx * (1 - CHECK_RTOL))
+    off_wall = ~np.isfinite(dw) | (dw >= 0.5 * dx * (1 - CHECK_RTOL))
     in_box = np.zeros(len(sites), bool)
     for p in dom.ports:
         s_, d_ = p.local_coords(sites)
         dd = d_ if p.kind == "outlet" else -d_
         in_box |= (s_ > 0) & (s_ < p.width) & (dd > 0) & (dd <= band)
-    probe = (probe | in_box) & ~points_in_polygon(sites, dom.boundary_a, dom.boundary_b)
+    probe = (in_band | (in_box & off_wall)) & ~points_in_polygon(sites, dom.boundary_a, dom.boundary_b)
     sites, owner = sites[probe], owner[probe]
     others = np.vstack([dom.walls.points, dom.port_layers.points])
     dist, _ = cKDTree(others).query(sites)

@@ -1,0 +1,419 @@
+"""Tests for geometry/: curves, sampling, cases, checks, file input, 3D layers (fast, CPU only)."""
+from __future__ import annotations
+
+import dataclasses
+import re
+import time
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+import geometry as g
+from geometry import GeometryError, WallCurve
+from geometry._geom import nearest_segment, points_in_polygon
+from geometry.surface3d import sample_surface_layers
+
+DX = 2.5e-5
+XY = r"\(x, y\) = \("          # every error names a place
+
+
+def all_points(dom):
+    return np.vstack([dom.fluid.points, dom.walls.points, dom.port_layers.points])
+
+
+def min_spacing(p):
+    return cKDTree(p).query(p, k=2)[0][:, 1].min()
+
+
+def same_set(a, b, tol):
+    """Point sets a and b equal up to tol (any order)."""
+    if len(a) != len(b):
+        return False
+    return cKDTree(b).query(a)[0].max() <= tol and cKDTree(a).query(b)[0].max() <= tol
+
+
+# ----------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def cases():
+    """The paper's cases at the paper's dx (each builds in well under a second)."""
+    t = time.perf_counter()
+    out = {
+        "plates": g.parallel_plates(),
+        "aperture": g.varying_aperture(1e-4),
+        "cross": g.orthogonal_intersection(),
+        "asym30": g.asymmetric_intersection(30),
+        "asym45": g.asymmetric_intersection(45),
+        "asym60": g.asymmetric_intersection(60),
+    }
+    out["_build_s"] = (time.perf_counter() - t) / 6
+    return out
+
+
+CASES = ["plates", "aperture", "cross", "asym30", "asym45", "asym60"]
+
+
+# ------------------------------------------------------------------- curves
+def test_resample_keeps_corners_and_even_spacing():
+    c = WallCurve.from_points([[0, 0], [1.03e-3, 0], [1.03e-3, 0.51e-3]], name="L")
+    r = c.resampled(1e-4)
+    assert np.allclose(r.points[0], [0, 0]) and np.allclose(r.points[-1], [1.03e-3, 0.51e-3])
+    assert any(np.allclose(p, [1.03e-3, 0]) for p in r.points)          # corner kept exactly
+    step = np.linalg.norm(np.diff(r.points, axis=0), axis=1)
+    assert np.allclose(step[:10], 1.03e-4) and np.allclose(step[10:], 0.51e-3 / 5)
+
+
+def test_resample_smooth_curve_and_closed():
+    c = WallCurve.from_function(lambda x: 1e-4 * np.sin(2000 * np.pi * x), 0, 1e-3, n=2001)
+    r = c.resampled(2.5e-5)
+    assert len(c.corner_indices()) == 0
+    step = np.linalg.norm(np.diff(r.points, axis=0), axis=1)
+    assert step.max() / step.min() < 1.05 and abs(step.mean() - 2.5e-5) < 0.2 * 2.5e-5
+    t = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    circ = WallCurve.from_parametric(lambda t: (1e-4 * np.cos(t), 1e-4 * np.sin(t)), 0, 2 * np.pi, 200,
+                                     closed=True, name="grain")
+    rc = circ.resampled(2e-5)
+    assert rc.closed and abs(len(rc.points) - round(circ.length / 2e-5)) <= 1
+    sq = WallCurve.from_points([[0, 0], [1, 0], [1, 1], [0, 1]], closed=True).resampled(0.25)
+    assert len(sq.points) == 16 and len(sq.corner_indices()) == 4
+
+
+def test_curve_validation():
+    with pytest.raises(GeometryError, match="lower wall: needs at least 2 distinct points at " + XY):
+        WallCurve.from_points([[1e-3, 0], [1e-3, 0]], name="lower wall")
+    with pytest.raises(GeometryError, match="upper wall: vertex 1 is not finite"):
+        WallCurve.from_points([[0, 0], [np.nan, 0]], name="upper wall")
+    with pytest.raises(GeometryError, match=r"grain: an open wall curve where a closed one is required; "
+                                            r"it starts at \(x, y\) = \(0\.000e\+00, 0\.000e\+00\) m"):
+        WallCurve.from_points([[0, 0], [1e-3, 0]], name="grain").require_closed()
+
+
+# ----------------------------------------------------------- parallel plates
+def test_parallel_plates_layout():
+    d = g.parallel_plates()
+    dx = d.dx
+    assert len(d.fluid) == 200 * 40 == 8000
+    f = d.fluid.points
+    assert np.allclose(np.unique(np.round(f[:, 1] / dx, 6)), np.arange(40) + 0.5)
+    assert np.allclose(np.unique(np.round(f[:, 0] / dx, 6)), np.arange(200) + 0.5)
+    assert np.allclose(d.fluid.volume, dx * dx) and not d.fluid.normals.any()
+    # dummies: rows at -(k+1/2) dx and e + (k+1/2) dx, extended 4 dx beyond both ports
+    w = d.walls
+    lower = w.points[w.group == 0]
+    assert np.allclose(np.unique(np.round(lower[:, 1] / dx, 6)), -(np.arange(4)[::-1] + 0.5))
+    assert np.isclose(lower[:, 0].min(), -3.5 * dx) and np.isclose(lower[:, 0].max(), 5e-3 + 3.5 * dx)
+    assert np.allclose(w.normals[w.group == 0], [0, -1]) and np.allclose(w.normals[w.group == 1], [0, 1])
+    assert np.array_equal(np.bincount(w.layer), [208 * 2] * 4)
+    assert len(w) == 2 * 4 * (200 + 8)
+    # ports: inlet 'left' (+x), outlet 'right' (+x), 4 x 40 layer particles each
+    left, right = d.ports
+    assert (left.name, left.kind, right.name, right.kind) == ("left", "inlet", "right", "outlet")
+    assert np.allclose(left.direction, [1, 0]) and np.allclose(right.direction, [1, 0])
+    assert left.width == pytest.approx(1e-3) and np.allclose(left.centre, [0, 5e-4])
+    assert len(left.layers) == len(right.layers) == 160
+    assert np.allclose(np.unique(np.round(left.layers.points[:, 0] / dx, 6)), -(np.arange(4)[::-1] + 0.5))
+    s, dd = left.local_coords(left.layers.points)
+    assert s.min() >= 0 and s.max() <= left.width and np.all(dd < 0)
+    assert np.allclose(-dd, (left.layers.layer + 0.5) * dx)
+    s, dd = right.local_coords(right.layers.points)
+    assert np.allclose(dd, (right.layers.layer + 0.5) * dx)
+    # rows of the entry layers continue the fluid rows
+    assert np.allclose(np.sort(np.unique(np.round(left.layers.points[:, 1] / dx, 6))), np.arange(40) + 0.5)
+    lo, hi = d.bounds()
+    assert np.allclose(lo, [-3.5 * dx, -3.5 * dx]) and np.allclose(hi, [5e-3 + 3.5 * dx, 1e-3 + 3.5 * dx])
+    assert d.inlets == [left] and d.outlets == [right]
+
+
+def test_varying_aperture_zero_is_parallel_plates():
+    a0 = g.varying_aperture(0.0)
+    pp = g.parallel_plates(length=3e-3, aperture=0.75e-3)
+    tol = 1e-9 * DX
+    assert same_set(a0.fluid.points, pp.fluid.points, tol)
+    assert same_set(a0.walls.points, pp.walls.points, tol)
+    for pa, pb in zip(a0.ports, pp.ports):
+        assert pa.name == pb.name and same_set(pa.layers.points, pb.layers.points, tol)
+    assert len(a0.fluid) == 120 * 30
+
+
+def test_varying_aperture_follows_eq17():
+    a = 1e-4
+    d = g.varying_aperture(a)
+    lower, upper = d.wall_curves
+    x = lower.points[:, 0]
+    inside = (x >= 0) & (x <= 3e-3)
+    assert np.allclose(lower.points[inside, 1], a * np.cos(2000 * np.pi * x[inside] + 0.00025), atol=1e-3 * DX)
+    xu = upper.points[:, 0]
+    iu = (xu >= 0) & (xu <= 3e-3)
+    assert np.allclose(upper.points[iu, 1], 0.00075 - a * np.cos(2000 * np.pi * xu[iu] + 0.00025), atol=1e-3 * DX)
+
+
+# ------------------------------------------------------ generic properties
+@pytest.mark.parametrize("name", CASES)
+def test_spacing(cases, name):
+    d = cases[name]
+    assert min_spacing(d.walls.points) >= 0.5 * d.dx
+    assert min_spacing(all_points(d)) >= 0.5 * d.dx * (1 - 1e-6)
+    assert np.isclose(min_spacing(d.fluid.points), d.dx)
+    for p in d.ports:
+        assert np.all(cKDTree(d.walls.points).query(p.layers.points)[0] >= 0.5 * d.dx)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_no_fluid_outside_domain(cases, name):
+    d = cases[name]
+    assert points_in_polygon(d.fluid.points, d.boundary_a, d.boundary_b).all()
+    a = np.vstack([c.segments()[0] for c in d.wall_curves])
+    b = np.vstack([c.segments()[1] for c in d.wall_curves])
+    dist, _, _ = nearest_segment(d.fluid.points, a, b, d.dx)
+    assert np.nanmin(np.where(np.isfinite(dist), dist, np.inf)) >= 0.5 * d.dx * (1 - 1e-9)
+    # and no dummy inside the fluid region
+    assert not points_in_polygon(d.walls.points, d.boundary_a, d.boundary_b).any()
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_wall_coverage(cases, name):
+    d = cases[name]
+    sites, dist, owner = g.coverage_holes(d)
+    assert len(sites) > 0
+    assert dist.max() <= 0.8 * d.dx            # measured: <= 0.76 dx over dx = 1e-4 .. 1.7e-5
+    d.check()
+
+
+def test_build_is_fast(cases):
+    assert cases["_build_s"] < 2.0
+
+
+def test_coverage_check_catches_a_missing_layer(cases):
+    d = cases["aperture"]
+    broken = dataclasses.replace(d, walls=d.walls.subset(~((d.walls.layer == 0) & (d.walls.group == 1))))
+    with pytest.raises(GeometryError, match="hole in the wall layers behind the fluid particle at " + XY):
+        broken.check()
+
+
+def test_check_catches_fluid_outside_and_close_walls(cases):
+    d = cases["plates"]
+    extra = g.ParticleSet.make(np.vstack([d.fluid.points, [[1e-3, 1.2e-3]]]), dx=d.dx)
+    with pytest.raises(GeometryError, match=r"fluid particle outside the domain at \(x, y\) = "
+                                            r"\(1\.000e-03, 1\.200e-03\) m"):
+        dataclasses.replace(d, fluid=extra).check()
+    near = g.ParticleSet.make(np.vstack([d.fluid.points, [[1e-3, 0.2 * d.dx]]]), dx=d.dx)
+    with pytest.raises(GeometryError, match=r"fluid particle 5\.000e-06 m from lower wall \(< dx/2\) at " + XY):
+        dataclasses.replace(d, fluid=near).check()
+    w = d.walls
+    dup = g.ParticleSet.concat([w, w.subset(np.arange(len(w)) == 10)])
+    with pytest.raises(GeometryError, match="wall particles of lower wall closer than dx/2 at " + XY):
+        dataclasses.replace(d, walls=dup).check()
+
+
+# ------------------------------------------------------------ intersections
+def mirror(p):
+    return p[:, ::-1]
+
+
+@pytest.mark.parametrize("part", ["fluid", "walls", "ports"])
+def test_orthogonal_intersection_symmetric_about_diagonal(cases, part):
+    d = cases["cross"]
+    p = d.port_layers.points if part == "ports" else getattr(d, part).points
+    assert same_set(mirror(p), p, 1e-12 * 1e-3)
+
+
+def test_orthogonal_intersection_layout(cases):
+    d = cases["cross"]
+    names = {p.name: p for p in d.ports}
+    assert {n: p.kind for n, p in names.items()} == {"left": "inlet", "down": "inlet",
+                                                      "right": "outlet", "up": "outlet"}
+    assert np.allclose(names["left"].direction, [1, 0]) and np.allclose(names["down"].direction, [0, 1])
+    assert np.allclose(names["right"].direction, [1, 0]) and np.allclose(names["up"].direction, [0, 1])
+    # 20 x 20 centre square + 4 branches of 40 x 20
+    assert len(d.fluid) == 20 * 20 + 4 * 40 * 20
+    # normals of the 4 x 4 block behind a junction corner are the mean of the two walls'
+    w = d.walls
+    blk = (w.points[:, 0] > 0.25e-3) & (w.points[:, 0] < 0.25e-3 + 4 * DX) & \
+          (w.points[:, 1] > 0.25e-3) & (w.points[:, 1] < 0.25e-3 + 4 * DX)
+    assert blk.sum() == 16 and np.allclose(w.normals[blk], [2 ** -0.5, 2 ** -0.5])
+
+
+@pytest.mark.parametrize("alpha", [30, 45, 60])
+def test_asymmetric_intersection_rotates_right_branch_clockwise(cases, alpha):
+    d = cases[f"asym{alpha}"]
+    right = [p for p in d.ports if p.name == "right"][0]
+    al = np.radians(alpha)
+    assert np.allclose(right.direction, [np.cos(al), -np.sin(al)])        # down and to the right
+    assert np.isclose(right.width, 0.5e-3)
+    assert np.allclose(right.centre, 1.25e-3 * np.array([np.cos(al), -np.sin(al)]))
+    s, dd = right.local_coords(right.layers.points)
+    assert np.allclose(dd, (right.layers.layer + 0.5) * DX)
+    assert abs(np.dot(right.p1 - right.p0, right.direction)) < 1e-15     # outlet perpendicular to the axis
+
+
+def test_asymmetric_alpha_too_large():
+    with pytest.raises(GeometryError, match=r"alpha is too large"):
+        g.asymmetric_intersection(75)
+
+
+# ------------------------------------------------------------------ errors
+def test_wall_crossing_the_other_wall():
+    lower = WallCurve.from_points([[0, 0], [2e-3, 1.5e-3]])
+    upper = WallCurve.from_points([[0, 1e-3], [2e-3, 1e-3]])
+    with pytest.raises(GeometryError, match=r"lower wall crosses upper wall at \(x, y\) = "
+                                            r"\(1\.333e-03, 1\.000e-03\) m"):
+        g.from_polylines(lower, upper, [((0, 0), (0, 1e-3))], [((2e-3, 1.5e-3), (2e-3, 1e-3))], dx=1e-4)
+
+
+def test_aperture_smaller_than_4dx():
+    lower = WallCurve.from_points([[0, 0], [1e-3, 0], [1.2e-3, 0.8e-3], [1.8e-3, 0.8e-3], [2e-3, 0], [3e-3, 0]])
+    upper = WallCurve.from_points([[0, 1e-3], [3e-3, 1e-3]])
+    with pytest.raises(GeometryError, match=r"aperture 2\.000e-04 m between lower wall and upper wall is "
+                                            r"smaller than 4 dx = 4\.000e-04 m at \(x, y\) = \(1\.[2-8]\d\de-03, "
+                                            r"9\.000e-04\) m"):
+        g.from_polylines(lower, upper, [((0, 0), (0, 1e-3))], [((3e-3, 0), (3e-3, 1e-3))], dx=1e-4)
+
+
+def test_port_narrower_than_4dx():
+    with pytest.raises(GeometryError, match=r"inlet 'left': width 7\.500e-05 m is smaller than 4 dx = "
+                                            r"1\.000e-04 m at \(x, y\) = \(0\.000e\+00, 3\.750e-05\) m"):
+        g.parallel_plates(aperture=3 * DX)
+
+
+def test_inlet_not_touching_the_domain():
+    lower = WallCurve.from_points([[0, 0], [2e-3, 0]])
+    upper = WallCurve.from_points([[0, 1e-3], [2e-3, 1e-3]])
+    with pytest.raises(GeometryError, match=r"inlet 'in' does not touch the fluid domain: its end \(x, y\) = "
+                                            r"\(-1\.000e-03, 0\.000e\+00\) m"):
+        g.from_polylines(lower, upper, {"in": ((-1e-3, 0), (-1e-3, 1e-3))}, [((2e-3, 0), (2e-3, 1e-3))], dx=1e-4)
+
+
+def test_open_obstacle_rejected():
+    lower = WallCurve.from_points([[0, 0], [2e-3, 0]])
+    upper = WallCurve.from_points([[0, 1e-3], [2e-3, 1e-3]])
+    grain = WallCurve.from_points([[1e-3, 4e-4], [1.2e-3, 6e-4]], name="grain")
+    with pytest.raises(GeometryError, match="grain: an open wall curve where a closed one is required"):
+        g.from_polylines(lower, upper, [((0, 0), (0, 1e-3))], [((2e-3, 0), (2e-3, 1e-3))], dx=1e-4,
+                         obstacles=[grain])
+
+
+# ------------------------------------------------------------- user input
+def test_from_polylines_files_and_obstacle(tmp_path):
+    x = np.linspace(0, 2e-3, 81)
+    np.savetxt(tmp_path / "lower.csv", np.column_stack([x, 5e-5 * np.sin(3000 * x)]), delimiter=",",
+               header="x,y")
+    np.save(tmp_path / "upper.npy", np.column_stack([x, 1e-3 + 5e-5 * np.cos(2000 * x)]))
+    t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    grain = WallCurve.from_points(np.column_stack([1e-3 + 1.5e-4 * np.cos(t), 5e-4 + 1.5e-4 * np.sin(t)]),
+                                  closed=True, name="grain")
+    lo0, up0 = (0.0, 0.0), (0.0, 1e-3 + 5e-5)
+    lo1, up1 = (2e-3, 5e-5 * np.sin(6.0)), (2e-3, 1e-3 + 5e-5 * np.cos(4.0))
+    d = g.from_polylines(tmp_path / "lower.csv", tmp_path / "upper.npy", [(lo0, up0)], [(lo1, up1)],
+                         dx=5e-5, obstacles=[grain])
+    assert [c.name for c in d.wall_curves][2] == "grain"
+    assert d.wall_curves[0].name.startswith("lower wall")
+    gp = d.walls.points[d.walls.group == 2]
+    r = np.linalg.norm(gp - [1e-3, 5e-4], axis=1)
+    assert len(gp) > 0 and r.max() < 1.5e-4 and r.min() > 1.5e-4 - 4 * 5e-5   # dummies inside the grain
+    rf = np.linalg.norm(d.fluid.points - [1e-3, 5e-4], axis=1)
+    assert rf.min() >= 1.5e-4 + 0.45 * 5e-5                                   # fluid outside it
+    assert min_spacing(d.walls.points) >= 0.5 * d.dx
+    assert g.coverage_holes(d)[1].max() <= 0.85 * d.dx
+
+
+def svg_text():
+    return ('<svg xmlns="http://www.w3.org/2000/svg" width="10" height="10">'
+            '<path d="M 0 0 L 10 0 L 10 5" fill="none" stroke="black"/>'
+            '<path d="M 2 2 L 4 2 L 4 4 L 2 4 Z" fill="none" stroke="black"/></svg>')
+
+
+def dxf_text():
+    ents = []
+
+    def lw(pts, closed):
+        s = ["0", "LWPOLYLINE", "8", "0", "90", str(len(pts)), "70", "1" if closed else "0"]
+        for x, y in pts:
+            s += ["10", repr(x), "20", repr(y)]
+        return s
+    ents += lw([(0.0, 0.0), (1.0, 0.0), (2.0, 0.5)], False)
+    ents += ["0", "LINE", "8", "0", "10", "0.0", "20", "1.0", "11", "2.0", "21", "1.0"]
+    ents += lw([(0.5, 0.3), (0.7, 0.3), (0.7, 0.6), (0.5, 0.6)], True)
+    return "\n".join(["0", "SECTION", "2", "ENTITIES"] + ents + ["0", "ENDSEC", "0", "EOF"]) + "\n"
+
+
+def test_load_svg(tmp_path):
+    pytest.importorskip("lxml")
+    f = tmp_path / "walls.svg"
+    f.write_text(svg_text())
+    curves = sorted(g.load_wall_curves(f, scale=1e-4), key=lambda c: c.closed)
+    assert [c.closed for c in curves] == [False, True]
+    assert np.allclose(curves[0].points, np.array([[0, 0], [10, 0], [10, 5]]) * 1e-4)
+    assert len(curves[1].points) == 4 and str(f) in curves[1].name
+
+
+def test_load_dxf(tmp_path):
+    f = tmp_path / "walls.dxf"
+    f.write_text(dxf_text())
+    curves = g.load_wall_curves(f, scale=1e-3)
+    opened = [c for c in curves if not c.closed]
+    closed = [c for c in curves if c.closed]
+    assert len(opened) == 2 and len(closed) == 1
+    assert any(np.allclose(c.points, np.array([[0, 0], [1, 0], [2, 0.5]]) * 1e-3) for c in opened)
+    assert np.allclose(np.sort(closed[0].points[:, 0]), np.array([0.5, 0.5, 0.7, 0.7]) * 1e-3)
+
+
+def test_load_errors(tmp_path):
+    with pytest.raises(GeometryError, match=re.escape(str(tmp_path / "missing.svg")) + ": does not exist"):
+        g.load_wall_curves(tmp_path / "missing.svg")
+    (tmp_path / "empty.dxf").write_text("")
+    with pytest.raises(GeometryError, match=re.escape(str(tmp_path / "empty.dxf")) + ": is empty"):
+        g.load_wall_curves(tmp_path / "empty.dxf")
+    (tmp_path / "none.svg").write_text('<svg xmlns="http://www.w3.org/2000/svg"></svg>')
+    with pytest.raises(GeometryError, match=re.escape(str(tmp_path / "none.svg")) + ": is empty"):
+        g.load_wall_curves(tmp_path / "none.svg")
+    (tmp_path / "junk.dxf").write_text("this is\nnot a dxf\n")
+    with pytest.raises(GeometryError, match=re.escape(str(tmp_path / "junk.dxf")) + ": does not load"):
+        g.load_wall_curves(tmp_path / "junk.dxf")
+    (tmp_path / "bad.csv").write_text("1,2\n3,x\n")
+    with pytest.raises(GeometryError, match="bad.csv: does not load"):
+        g.load_wall_curves(tmp_path / "bad.csv")
+    with pytest.raises(GeometryError, match=r"lower wall \(.*missing.csv\)|missing.csv: does not exist"):
+        g.from_polylines(tmp_path / "missing.csv", tmp_path / "missing.csv", [], [], dx=1e-4)
+
+
+# ------------------------------------------------------------------- 3D
+def test_surface_layers_plane_mesh():
+    trimesh = pytest.importorskip("trimesh")
+    L, dx = 1e-3, 1e-4
+    plane = trimesh.Trimesh(vertices=[[0, 0, 0], [L, 0, 0], [L, L, 0], [0, L, 0]], faces=[[0, 1, 2], [0, 2, 3]])
+    s = sample_surface_layers(plane, dx, 3)
+    assert s.points.shape[1] == 3 and s.normals.shape == s.points.shape
+    for k in range(3):
+        assert np.allclose(s.points[s.layer == k, 2], -(k + 0.5) * dx)      # fluid above (+z normals)
+    assert np.allclose(s.normals, [0, 0, -1])
+    assert min_spacing(s.points) >= 0.5 * dx
+    n0 = (s.layer == 0).sum()
+    assert 0.5 * (L / dx) ** 2 < n0 < 2 * (L / dx) ** 2
+    rev = sample_surface_layers(plane, dx, 3, fluid_side="reverse")
+    assert np.allclose(rev.points[rev.layer == 0, 2], 0.5 * dx)
+
+
+def test_surface_layers_box():
+    trimesh = pytest.importorskip("trimesh")
+    box = trimesh.creation.box(extents=(1e-3, 1e-3, 1e-3))
+    s = sample_surface_layers(box, 1e-4, 2)
+    assert min_spacing(s.points) >= 0.5 * 1e-4
+    assert np.abs(s.points).max() < 0.5e-3                                  # inside the solid box
+    assert set(np.unique(s.layer)) == {0, 1}
+
+
+def test_surface_layers_heightmap():
+    dx = 2e-5
+    z = np.zeros((11, 21))                                                   # flat, 0.2 mm x 0.4 mm
+    s = sample_surface_layers(z, dx, 4, spacing=2e-5)
+    assert len(s.points) == 4 * 11 * 21
+    assert np.allclose(np.sort(np.unique(s.points[:, 2])), -(np.arange(4)[::-1] + 0.5) * dx)
+    slope = 0.3
+    x = np.arange(21) * 2e-5
+    zs = np.tile(slope * x, (11, 1))
+    s2 = sample_surface_layers(zs, dx, 2, spacing=2e-5)
+    # each layer sits (k+1/2) dx from the inclined plane z = slope x, on its lower side
+    dist = (slope * s2.points[:, 0] - s2.points[:, 2]) / np.sqrt(1 + slope ** 2)
+    assert np.allclose(dist, (s2.layer + 0.5) * dx)
+    with pytest.raises(GeometryError, match="spacing"):
+        sample_surface_layers(z, dx, 2)
