@@ -1,0 +1,58 @@
+"""Shared helpers for the benchmarks: machine description and the results file."""
+
+from __future__ import annotations
+
+import datetime
+import os
+import platform
+import subprocess
+from pathlib import Path
+
+RESULTS = Path(__file__).resolve().parent / "results.md"
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        import warp as wp
+
+        warp_version = wp.__version__
+    except Exception:  # pragma: no cover - reporting only
+        warp_version = "?"
+    mem = ""
+    try:
+        kb = int(next(l for l in Path("/proc/meminfo").read_text().splitlines() if l.startswith("MemTotal")).split()[1])
+        mem = f", {kb / 2**20:.0f} GiB"
+    except (OSError, StopIteration, ValueError):
+        pass
+    return (f"{cpu}, {os.cpu_count()} cores{mem}; Python {platform.python_version()}, "
+            f"warp {warp_version}, numpy {__import__('numpy').__version__}")
+
+
+def git_revision() -> str:
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).parent, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                               text=True, cwd=Path(__file__).parent).stdout.strip()
+        return rev + ("+local changes" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def append_results(title: str, body: str) -> None:
+    """Append a dated section to benchmarks/results.md."""
+    stamp = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
+    header = f"\n## {title}\n\n{stamp} · revision {git_revision()} · {machine()}\n\n"
+    with RESULTS.open("a") as f:
+        if RESULTS.stat().st_size == 0:
+            f.write("# Benchmark results\n\nAppended by the scripts in `benchmarks/`; newest last.\n")
+        f.write(header + body.rstrip() + "\n")
+    print(f"appended to {RESULTS}")

@@ -1,0 +1,179 @@
+"""Throughput of the full predictor-corrector step on the periodic Poiseuille case.
+
+Reports, per resolution (particles across the 1 mm gap) and precision: particle-steps per
+second, neighbour interactions per second, peak resident memory, and the cost per
+particle-step relative to the coarsest resolution (linear scaling = 1.0); the time per step
+split by phase; the speed-up from a second CPU thread; and, in the same run, the plain
+numpy + cKDTree implementation of the same step (benchmarks/numpy_sph.py) and optionally an
+earlier git revision of warpsph (``--baseline REV``). Each warpsph measurement runs in its own
+process so that peak memory is per configuration.
+
+    python benchmarks/throughput.py                         # 20, 40, 80, 160 across
+    python benchmarks/throughput.py --across 40 --baseline HEAD~3
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from common import append_results  # noqa: E402
+
+
+def worker(spec: dict) -> dict:
+    """Measure one configuration in this process (called in a subprocess)."""
+    import warpsph
+    from warpsph.simulation import Simulation
+
+    case = warpsph.poiseuille(n_across=spec["across"], precision=spec["precision"])
+    kwargs = {"threads": spec["threads"]} if spec.get("threads") else {}
+    sim = Simulation(case, **kwargs)
+    for _ in range(10):  # warm-up: kernel loads, first grid build
+        sim.step()
+    steps, t0 = 0, time.perf_counter()
+    while steps < spec["min_steps"] or time.perf_counter() - t0 < spec["min_seconds"]:
+        sim.step()
+        steps += 1
+    elapsed = time.perf_counter() - t0
+    try:
+        interactions = sim.solver.interactions_per_evaluation()
+    except AttributeError:
+        interactions = None
+    out = {"particles": sim.n_particles, "steps": steps, "seconds": elapsed,
+           "particle_steps_per_s": sim.n_particles * steps / elapsed,
+           "interactions_per_eval": interactions,
+           "interactions_per_s": None if interactions is None else 2 * interactions * steps / elapsed,
+           "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+    if spec.get("phases"):
+        prof = Simulation(case, profile=True, **kwargs)
+        for _ in range(10):
+            prof.step()
+        prof.solver.profile.totals.clear()
+        n = max(20, steps // 4)
+        for _ in range(n):
+            prof.step()
+        out["phases_ms_per_step"] = {k: v / n * 1e3 for k, v in prof.solver.profile.totals.items()}
+    return out
+
+
+def run_worker(spec: dict, pythonpath: str | None = None) -> dict:
+    env = dict(os.environ)
+    if pythonpath:
+        env["PYTHONPATH"] = pythonpath + os.pathsep + env.get("PYTHONPATH", "")
+    proc = subprocess.run([sys.executable, str(HERE / "throughput.py"), "--worker", json.dumps(spec)],
+                          capture_output=True, text=True, env=env, cwd=pythonpath or None)
+    if proc.returncode != 0:
+        raise RuntimeError(f"worker {spec} failed:\n{proc.stderr[-2000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def numpy_rate(across: int, min_steps: int, min_seconds: float) -> dict:
+    from numpy_sph import NumpySPH
+
+    sim = NumpySPH(across)
+    sim.step()
+    steps, t0 = 0, time.perf_counter()
+    while steps < min_steps or time.perf_counter() - t0 < min_seconds:
+        sim.step()
+        steps += 1
+    elapsed = time.perf_counter() - t0
+    return {"particles": sim.n_particles, "particle_steps_per_s": sim.n_particles * steps / elapsed,
+            "interactions_per_s": 2 * sim.n_interactions * steps / elapsed}
+
+
+def baseline_tree(rev: str) -> str:
+    """A checkout of ``rev`` in a temporary git worktree; returns its path."""
+    path = tempfile.mkdtemp(prefix="warpsph-baseline-")
+    subprocess.run(["git", "worktree", "add", "--detach", path, rev], cwd=HERE.parent, check=True,
+                   capture_output=True)
+    return path
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--worker", help=argparse.SUPPRESS)
+    p.add_argument("--across", type=int, nargs="+", default=[20, 40, 80, 160])
+    p.add_argument("--precision", nargs="+", default=["fp32", "fp64"])
+    p.add_argument("--min-steps", type=int, default=30)
+    p.add_argument("--min-seconds", type=float, default=3.0)
+    p.add_argument("--numpy-max-across", type=int, default=80, help="skip the numpy reference above this")
+    p.add_argument("--baseline", default=None, help="git revision of warpsph to measure beside this one")
+    p.add_argument("--no-record", action="store_true")
+    args = p.parse_args(argv)
+    if args.worker:
+        print(json.dumps(worker(json.loads(args.worker))))
+        return 0
+
+    base = {"min_steps": args.min_steps, "min_seconds": args.min_seconds}
+    rows = []
+    for precision in args.precision:
+        for n in args.across:
+            r = run_worker(dict(base, across=n, precision=precision, phases=(n == 40 and precision == "fp32")))
+            rows.append((precision, n, r))
+            print(f"warpsph {precision} {n:4d} across: {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s, "
+                  f"{r['peak_rss_mib']:.0f} MiB", flush=True)
+    one_thread = {n: run_worker(dict(base, across=n, precision="fp32", threads=1)) for n in args.across if n <= 80}
+    numpy_rows = {n: numpy_rate(n, 3, args.min_seconds) for n in args.across if n <= args.numpy_max_across}
+    for n, r in numpy_rows.items():
+        print(f"numpy   fp64 {n:4d} across: {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s", flush=True)
+    baseline = {}
+    if args.baseline:
+        tree = baseline_tree(args.baseline)
+        try:
+            for n in args.across:
+                if n <= 80:
+                    baseline[n] = run_worker(dict(base, across=n, precision="fp32"), pythonpath=tree)
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", tree], cwd=HERE.parent, capture_output=True)
+
+    lines = ["Full predictor-corrector step (every pass, both stages, the dt reduction) on the periodic "
+             "Poiseuille case (1 mm x 1 mm, Morris parameters), default scheme. Rates in millions per second.", "",
+             "| precision | across | particles | M particle-steps/s | M interactions/s | cost per particle-step vs "
+             f"{args.across[0]} across | peak RSS MiB | 1-thread M p-steps/s | 2-thread speed-up | numpy M p-steps/s | "
+             "ratio to numpy |" + (f" {args.baseline} M p-steps/s | ratio to {args.baseline} |" if baseline else ""),
+             "|" + "---|" * (11 + (2 if baseline else 0))]
+    for precision in args.precision:
+        sel = [(n, r) for prec, n, r in rows if prec == precision]
+        ref_cost = 1.0 / sel[0][1]["particle_steps_per_s"]
+        for n, r in sel:
+            rate = r["particle_steps_per_s"]
+            one = one_thread.get(n) if precision == "fp32" else None
+            num = numpy_rows.get(n)
+            cells = [precision, n, r["particles"], f"{rate / 1e6:.3f}",
+                     f"{r['interactions_per_s'] / 1e6:.1f}" if r["interactions_per_s"] else "-",
+                     f"{(1.0 / rate) / ref_cost:.2f}", f"{r['peak_rss_mib']:.0f}",
+                     f"{one['particle_steps_per_s'] / 1e6:.3f}" if one else "-",
+                     f"{rate / one['particle_steps_per_s']:.2f}" if one else "-",
+                     f"{num['particle_steps_per_s'] / 1e6:.3f}" if num else "-",
+                     f"{rate / num['particle_steps_per_s']:.1f}" if num else "-"]
+            if baseline:
+                b = baseline.get(n) if precision == "fp32" else None
+                cells += [f"{b['particle_steps_per_s'] / 1e6:.3f}" if b else "-",
+                          f"{rate / b['particle_steps_per_s']:.2f}" if b else "-"]
+            lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    phases = next((r.get("phases_ms_per_step") for prec, n, r in rows if r.get("phases_ms_per_step")), None)
+    if phases:
+        total = sum(phases.values())
+        lines += ["", "Time per step by phase, fp32, 40 across (synchronised after each phase, so the sum "
+                  "exceeds the unprofiled step):", "", "| phase | ms/step | share |", "|---|---|---|"]
+        for k, v in sorted(phases.items(), key=lambda kv: -kv[1]):
+            lines.append(f"| {k} | {v:.3f} | {v / total:.0%} |")
+    table = "\n".join(lines)
+    print(table)
+    if not args.no_record:
+        append_results("Throughput: periodic Poiseuille, full step", table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
