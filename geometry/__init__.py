@@ -8,9 +8,10 @@ from .curves import WallCurve, load_wall_curves
 from .domain import FlowDomain, Port, PortSpec, build_domain, coverage_holes
 from .errors import GeometryError
 from .sampling import ParticleSet
+from .surface3d import SurfaceLayers, sample_surface_layers
 
 __all__ = [
     "GeometryError", "WallCurve", "load_wall_curves", "ParticleSet", "Port", "PortSpec", "FlowDomain",
     "build_domain", "coverage_holes", "parallel_plates", "varying_aperture", "orthogonal_intersection",
-    "asymmetric_intersection", "from_polylines",
+    "asymmetric_intersection", "from_polylines", "SurfaceLayers", "sample_surface_layers",
 ]

@@ -28,18 +28,23 @@ def signed_area(poly: np.ndarray) -> float:
 def points_in_polygon(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Even-odd rule for the closed boundary made of segments a->b (any number of loops).
 
-    Returns a bool (N,) array.  Loops over segments (hundreds to thousands),
-    vectorised over points.
+    Returns a bool (N,) array.  Points are sorted by y once, so each segment
+    only visits the points whose y lies in its span (a contiguous slice).
     """
     x, y = points[:, 0], points[:, 1]
+    order = np.argsort(y, kind="stable")
+    xs, ys = x[order], y[order]
     inside = np.zeros(len(points), dtype=bool)
-    for (xa, ya), (xb, yb) in zip(a, b):
-        if ya == yb:
-            continue
-        straddle = (ya > y) != (yb > y)
-        xc = xa + (y - ya) * (xb - xa) / (yb - ya)
-        inside ^= straddle & (x < xc)
-    return inside
+    lo = np.searchsorted(ys, np.minimum(a[:, 1], b[:, 1]), side="left")
+    hi = np.searchsorted(ys, np.maximum(a[:, 1], b[:, 1]), side="left")
+    for k in np.nonzero(hi > lo)[0]:                  # y in [min, max): the edge straddles the ray
+        (xa, ya), (xb, yb) = a[k], b[k]
+        sl = slice(lo[k], hi[k])
+        xc = xa + (ys[sl] - ya) * (xb - xa) / (yb - ya)
+        inside[sl] ^= xs[sl] < xc
+    out = np.empty_like(inside)
+    out[order] = inside
+    return out
 
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray):

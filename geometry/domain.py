@@ -133,6 +133,7 @@ class FlowDomain:
     def port_layers(self) -> ParticleSet:
         return ParticleSet.concat(p.layers for p in self.ports)
 
+    @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(lo (2,), hi (2,)) over all particles [m]."""
         pts = np.vstack([self.fluid.points, self.walls.points, self.port_layers.points])
@@ -365,8 +366,12 @@ def check_crossings(dom: FlowDomain) -> None:
     """No wall segment may cross another part of the boundary (other than its neighbours)."""
     a, b, part = dom.boundary_a, dom.boundary_b, dom.boundary_part
     mid = 0.5 * (a + b)
-    r = float(np.linalg.norm(b - a, axis=1).max())
-    pairs = cKDTree(mid).query_pairs(r * (1 + 1e-9), output_type="ndarray")
+    w = np.nonzero(part >= 0)[0]
+    r = float(np.linalg.norm(b[w] - a[w], axis=1).max())        # wall segments are ~dx long
+    pairs = w[cKDTree(mid[w]).query_pairs(r * (1 + 1e-9), output_type="ndarray")].reshape(-1, 2)
+    ports = np.nonzero(part < 0)[0]                              # few long port segments: all pairs
+    pp = np.array(np.meshgrid(ports, np.arange(len(a)), indexing="ij")).reshape(2, -1).T
+    pairs = np.vstack([pairs, pp[pp[:, 0] != pp[:, 1]]])
     if len(pairs) == 0:
         return
     i, j = pairs[:, 0], pairs[:, 1]

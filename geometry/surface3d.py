@@ -32,7 +32,7 @@ def sample_surface_layers(source, dx: float, n_layers: int = 4, spacing=None, or
         a file path), or a height map: a 2D array z[j, i] [m] on the grid
         x = origin[0] + i*spacing_x, y = origin[1] + j*spacing_y.
     dx: particle spacing [m]; n_layers: layers behind the surface.
-    spacing: height-map grid spacing [m], scalar or (sx, sy); required for a height map.
+    spacing: height-map grid spacing [m], scalar or (sx, sy); default dx.
     fluid_side: "normal": the fluid is on the side the mesh face normals
         point to (outside a closed solid; ABOVE a height map); "reverse": the other side.
     """
@@ -97,7 +97,7 @@ def _mesh_samples(mesh, dx: float):
 def _heightmap_samples(z: np.ndarray, dx: float, spacing, origin):
     """Regular dx grid over the height map, heights and normals bilinearly interpolated."""
     if spacing is None:
-        raise GeometryError("height map: spacing (grid step in metres) is required")
+        spacing = dx
     sx, sy = np.broadcast_to(np.asarray(spacing, dtype=float), (2,))
     z = np.asarray(z, dtype=float)
     if z.shape[0] < 2 or z.shape[1] < 2 or not np.isfinite(z).all():

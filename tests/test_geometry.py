@@ -119,7 +119,7 @@ def test_parallel_plates_layout():
     assert np.allclose(dd, (right.layers.layer + 0.5) * dx)
     # rows of the entry layers continue the fluid rows
     assert np.allclose(np.sort(np.unique(np.round(left.layers.points[:, 1] / dx, 6))), np.arange(40) + 0.5)
-    lo, hi = d.bounds()
+    lo, hi = d.bounds
     assert np.allclose(lo, [-3.5 * dx, -3.5 * dx]) and np.allclose(hi, [5e-3 + 3.5 * dx, 1e-3 + 3.5 * dx])
     assert d.inlets == [left] and d.outlets == [right]
 
@@ -415,5 +415,14 @@ def test_surface_layers_heightmap():
     # each layer sits (k+1/2) dx from the inclined plane z = slope x, on its lower side
     dist = (slope * s2.points[:, 0] - s2.points[:, 2]) / np.sqrt(1 + slope ** 2)
     assert np.allclose(dist, (s2.layer + 0.5) * dx)
-    with pytest.raises(GeometryError, match="spacing"):
-        sample_surface_layers(z, dx, 2)
+    assert len(sample_surface_layers(z, dx, 2)) == 3                       # spacing defaults to dx
+    with pytest.raises(GeometryError, match=r"height map: needs at least 2x2 finite values"):
+        sample_surface_layers(np.zeros((1, 5)), dx, 2)
+
+
+def test_geometry_is_plain_numpy():
+    import subprocess
+    import sys
+    code = ("import sys, geometry; bad = [m for m in sys.modules if m.split('.')[0] in ('warp', 'warpsph')]; "
+            "assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True)
