@@ -293,9 +293,10 @@ def test_repulsive_wall_force(which):
 
 
 def test_fp32_against_reference():
-    """One float32 run: each pair term is computed to ~6e-8 relative, but the sums cancel
-    (the continuity and viscous sums of random velocities are ~1e-2 of their largest pair
-    terms) so ~1e-5 of the total's scale is what fp32 gives; 1e-4 is the bound."""
+    """One float32 run: each pair term is computed to ~6e-8 relative, but the sums of ~35
+    terms of both signs cancel, so a few 1e-7 of the total's scale is what fp32 gives
+    (measured 4e-7 for a, 3.5e-7 for drho/dt, 9e-7 for the dummy velocities); 1e-4 is the
+    bound asked of fp32 runs and still catches any wrong term."""
     s = Setup("morris", "extrapolated", precision="fp32")
     s.set_v(s.v0)
     got = s.run()
