@@ -426,3 +426,28 @@ def test_geometry_is_plain_numpy():
     code = ("import sys, geometry; bad = [m for m in sys.modules if m.split('.')[0] in ('warp', 'warpsph')]; "
             "assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_step_channel_with_grains_corners():
+    """Backward-facing step (a concave and a convex fluid corner) plus a square and a triangular grain."""
+    dx = 5e-5
+    lower = WallCurve.from_points([[0, 0], [1e-3, 0], [1e-3, -0.5e-3], [3e-3, -0.5e-3]])
+    upper = WallCurve.from_points([[0, 1e-3], [3e-3, 1e-3]])
+    sq = WallCurve.from_points([[2e-3, 2e-4], [2.3e-3, 2e-4], [2.3e-3, 5e-4], [2e-3, 5e-4]], closed=True,
+                               name="square grain")
+    tri = WallCurve.from_points([[1.5e-3, -2e-4], [1.7e-3, -2e-4], [1.6e-3, 0.3e-3]], closed=True,
+                                name="triangle grain")
+    d = g.from_polylines(lower, upper, [((0, 0), (0, 1e-3))], [((3e-3, -0.5e-3), (3e-3, 1e-3))], dx=dx,
+                         obstacles=[sq, tri])
+    assert min_spacing(d.walls.points) >= 0.5 * dx
+    assert min_spacing(all_points(d)) >= 0.5 * dx
+    assert g.coverage_holes(d)[1].max() <= 0.8 * dx
+    # the fan round the convex fluid corner at the foot of the step: layer 3 at 3.5 dx from (1e-3, -0.5e-3)
+    w = d.walls
+    foot = w.points[(w.group == 0) & (w.points[:, 0] < 1e-3) & (w.points[:, 1] < -0.5e-3)]
+    assert len(foot) > 0
+    assert np.all(np.linalg.norm(foot - [1e-3, -0.5e-3], axis=1) <= 3.5 * dx * (1 + 1e-9))
+    # a grain too close to the wall is an aperture error naming both parts
+    with pytest.raises(GeometryError, match=r"aperture 3\.000e-04 m between lower wall and triangle grain .* at " + XY):
+        g.from_polylines(lower, upper, [((0, 0), (0, 1e-3))], [((3e-3, -0.5e-3), (3e-3, 1e-3))], dx=1e-4,
+                         obstacles=[tri])
