@@ -19,7 +19,8 @@ from collections import defaultdict
 import numpy as np
 import warp as wp
 
-from .kernels import integrate, passes
+from .errors import CapacityError
+from .kernels import integrate, neighbour_list, passes
 from .launcher import Launcher
 from .neighbours import NeighbourGrid
 from .params import ResolvedParams
@@ -88,9 +89,16 @@ class Solver:
         self.accel = wp.zeros(n, dtype=self.kernels.types.vec3, device=device)
         self.interactions = wp.zeros(n, dtype=wp.int64, device=device)
         self.x_at_build = wp.zeros(n, dtype=self.kernels.types.vec3, device=device)
-        self.grid = NeighbourGrid(
-            scalar, params.support_radius + params.neighbour_skin, extent[0], extent[1], numerics.dim, device
-        )
+        query_radius = params.support_radius + params.neighbour_skin
+        self.grid = NeighbourGrid(scalar, query_radius, extent[0], extent[1], numerics.dim, device)
+        # Verlet lists: twice the neighbours of a uniform lattice at spacing dx, so only a
+        # collapse of the particle distribution (an instability) can overflow them
+        ratio = query_radius / numerics.dx
+        lattice = math.pi * ratio**2 if numerics.dim == 2 else 4.0 / 3.0 * math.pi * ratio**3
+        self.max_neighbours = int(math.ceil(2.0 * lattice)) + 16
+        self.neighbours = wp.zeros((n, self.max_neighbours), dtype=wp.int32, device=device)
+        self.neighbour_counts = wp.zeros(n, dtype=wp.int32, device=device)
+        self.neighbour_count_max = wp.zeros(nc, dtype=wp.int32, device=device)
         self.profile = PhaseTimer(profile)
         self._rebuild_needed = True
         self.last_dt = math.nan
@@ -105,14 +113,19 @@ class Solver:
         self.step_hooks: list = []
 
         k, s, m, P, g = self.kernels, state, model, self.wp_params, self.grid.id
+        nb, nbc = self.neighbours, self.neighbour_counts
         rec = self.launcher.record
         self.launch_wrap = rec(
             self.integrator.wrap_and_snapshot, n, lambda o, c: [s.kind, P, o, s.x, self.x_at_build]
         )
+        self.launch_lists = rec(
+            neighbour_list.build(self.config), n,
+            lambda o, c: [g, s.x, s.kind, P, o, c, nb, nbc, self.neighbour_count_max],
+        )
         self.launch_walls = None
         if numerics.wall_velocity == "extrapolated":
             self.launch_walls = rec(
-                k.extrapolate_wall_velocity, n, lambda o, c: [g, s.x, s.kind, m.wall_velocity, P, o, s.v]
+                k.extrapolate_wall_velocity, n, lambda o, c: [nb, nbc, s.x, s.kind, m.wall_velocity, P, o, s.v]
             )
         self.launch_pressure = rec(k.update_pressure, n, lambda o, c: [s.drho, s.kind, P, o, s.pressure])
 
@@ -122,7 +135,7 @@ class Solver:
                     rec(
                         k.rates_morris,
                         n,
-                        lambda o, c: [g, s.x, s.v, s.drho, s.pressure, s.kind, m.mass, P, o, c,
+                        lambda o, c: [nb, nbc, s.x, s.v, s.drho, s.pressure, s.kind, m.mass, P, o, c,
                                       self.drho_rate, self.accel, accel_max, self.interactions],
                     )
                 ]
@@ -130,13 +143,13 @@ class Solver:
                 rec(
                     k.strain_and_density_rate,
                     n,
-                    lambda o, c: [g, s.x, s.v, s.drho, s.kind, m.mass, P, o,
+                    lambda o, c: [nb, nbc, s.x, s.v, s.drho, s.kind, m.mass, P, o,
                                   self.drho_rate, s.strain, self.interactions],
                 ),
                 rec(
                     k.momentum_strain,
                     n,
-                    lambda o, c: [g, s.x, s.drho, s.pressure, s.kind, m.mass, s.strain, P, o, c,
+                    lambda o, c: [nb, nbc, s.x, s.drho, s.pressure, s.kind, m.mass, s.strain, P, o, c,
                                   self.accel, accel_max],
                 ),
             ]
@@ -181,6 +194,15 @@ class Solver:
     def _rebuild(self) -> None:
         self.launch_wrap()
         self.grid.build(self.state.x)
+        self.neighbour_count_max.zero_()
+        self.launch_lists()
+        most = int(self.neighbour_count_max.numpy().max())
+        if most > self.max_neighbours:
+            raise CapacityError(
+                f"a particle has {most} neighbours within the query radius, more than the "
+                f"{self.max_neighbours} the lists hold (twice a uniform lattice's): the particles have "
+                f"clumped, which means the run is unstable (time step, sound speed) at t = {self.state.time:.6g} s"
+            )
         self._motion.zero_()
         self._rebuild_needed = False
         self.steps_since_build = 0

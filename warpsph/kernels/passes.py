@@ -1,7 +1,8 @@
 """The neighbour loops of one rate evaluation, composed from the small pair functions.
 
-Each kernel loops over one particle i's neighbours j (``wp.HashGrid`` query at radius
-support + skin, distance re-checked against the support) and accumulates what the step needs:
+Each kernel loops over one particle i's Verlet list (built from the ``wp.HashGrid`` at radius
+support + skin by ``neighbour_list.py``; the distance is re-checked against the support) and
+accumulates what the step needs:
 
 * :func:`extrapolate_wall_velocity` — dummy velocities of Adami, Hu & Adams (2012)
 * ``rates_morris`` — continuity (eq. 8) for every particle and, for fluid, the momentum
@@ -10,9 +11,8 @@ support + skin, distance re-checked against the support) and accumulates what th
 * ``strain_and_density_rate`` + ``momentum_strain`` — the paper's scheme: eq. 10 needs its own
   pass before eq. 9 can use eps_j.
 
-Periodicity along x: i also queries at its images x_i +- L_x when it is within the query
-radius of the box's ends; pairs are accepted on the distance to the queried image, so each
-pair is seen once as long as L_x > 2 (support + skin).
+Periodicity along x: a list entry is ``j * 4 + image``, image 1 or 2 meaning j is seen from
+x_i + L_x or x_i - L_x; each pair is seen once as long as L_x > 2 (support + skin).
 
 Every kernel takes ``offset`` (i = tid + offset) so the host can launch it in chunks from
 several threads; per-chunk reductions go to slot ``chunk`` of a small array, so no two
@@ -52,7 +52,7 @@ def build(config: KernelConfig):
     vec3, matd = t.vec3, t.matd
     Params = structs.param_struct(scalar)
     kern = smoothing.build(config.smoothing, scalar)
-    W, dWdr = kern.value, kern.dwdr
+    W, dWdr, grad_factor = kern.value, kern.dwdr, kern.grad_factor
     pressure_of = eos.build(scalar)
     density_rate_pair = continuity.build(scalar)
     pressure_pair = momentum.build(scalar)
@@ -70,9 +70,20 @@ def build(config: KernelConfig):
             return x_i - vec3(P.period, zero, zero), x_i[0] + P.query_radius >= P.x_min + P.period
         return x_i, True
 
+    @wp.func
+    def pair_vector(x_i: vec3, x_j: vec3, image: int, P: Params):
+        """x_ij = x_i - x_j with j seen through ``image`` of the periodic box."""
+        d = x_i - x_j
+        if image == 1:
+            d = vec3(d[0] + P.period, d[1], d[2])
+        elif image == 2:
+            d = vec3(d[0] - P.period, d[1], d[2])
+        return d
+
     @wp.kernel
     def extrapolate_wall_velocity(
-        grid: wp.uint64,
+        neighbours: wp.array2d(dtype=wp.int32),
+        counts: wp.array(dtype=wp.int32),
         x: wp.array(dtype=vec3),
         kind: wp.array(dtype=wp.int32),
         wall_velocity: wp.array(dtype=vec3),
@@ -90,20 +101,20 @@ def build(config: KernelConfig):
         support2 = P.support * P.support
         weighted = vec3()
         weight = zero
-        for image in range(n_images):
-            q, needed = image_point(x[i], image, P)
-            if needed:
-                for j in wp.hash_grid_query(grid, q, P.query_radius):
-                    kj = kind[j]
-                    if kj == WALL or kj == INACTIVE:
-                        continue
-                    d = q - x[j]
-                    r2 = wp.dot(d, d)
-                    if r2 >= support2:
-                        continue
-                    w = W(wp.sqrt(r2), P.inv_h, P.kernel_norm)
-                    weighted += w * v[j]
-                    weight += w
+        x_i = x[i]
+        for n in range(counts[i]):
+            entry = neighbours[i, n]
+            j = entry >> 2
+            kj = kind[j]
+            if kj == WALL or kj == INACTIVE:
+                continue
+            d = pair_vector(x_i, x[j], entry & 3, P)
+            r2 = wp.dot(d, d)
+            if r2 >= support2:
+                continue
+            w = W(wp.sqrt(r2), P.inv_h, P.kernel_norm)
+            weighted += w * v[j]
+            weight += w
         if weight > zero:
             v[i] = scalar(2.0) * wall_velocity[i] - weighted / weight
         else:
@@ -111,7 +122,8 @@ def build(config: KernelConfig):
 
     @wp.kernel
     def rates_morris(
-        grid: wp.uint64,
+        neighbours: wp.array2d(dtype=wp.int32),
+        counts: wp.array(dtype=wp.int32),
         x: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         drho: wp.array(dtype=scalar),
@@ -140,29 +152,27 @@ def build(config: KernelConfig):
         rate = zero
         a = vec3()
         count = int(0)
-        for image in range(n_images):
-            q, needed = image_point(x_i, image, P)
-            if needed:
-                for j in wp.hash_grid_query(grid, q, P.query_radius):
-                    kj = kind[j]
-                    if kj == INACTIVE:
-                        continue
-                    x_ij = q - x[j]
-                    r2 = wp.dot(x_ij, x_ij)
-                    if r2 >= support2 or r2 == zero:
-                        continue
-                    r = wp.sqrt(r2)
-                    grad = (dWdr(r, P.inv_h, P.kernel_norm) / r) * x_ij
-                    v_ij = v_i - v[j]
-                    m_j = mass[j]
-                    rate += density_rate_pair(m_j, v_ij, grad)
-                    count += 1
-                    if is_fluid:
-                        rho_j = P.rho0 + drho[j]
-                        a += pressure_pair(m_j, p_i, rho_i, pressure[j], rho_j, grad)
-                        a += visc.morris_pair(m_j, P.mu, P.mu, rho_i, rho_j, x_ij, r2, P.eta2, grad, v_ij)
-                        if kj == WALL:
-                            a += repulsion_pair(x_ij, r, P.repulsion_strength, P.repulsion_cutoff)
+        for n in range(counts[i]):
+            entry = neighbours[i, n]
+            j = entry >> 2
+            kj = kind[j]
+            if kj == INACTIVE:
+                continue
+            x_ij = pair_vector(x_i, x[j], entry & 3, P)
+            r2 = wp.dot(x_ij, x_ij)
+            if r2 >= support2 or r2 == zero:
+                continue
+            grad = grad_factor(r2, P.inv_h, P.kernel_norm) * x_ij
+            v_ij = v_i - v[j]
+            m_j = mass[j]
+            rate += density_rate_pair(m_j, v_ij, grad)
+            count += 1
+            if is_fluid:
+                rho_j = P.rho0 + drho[j]
+                a += pressure_pair(m_j, p_i, rho_i, pressure[j], rho_j, grad)
+                a += visc.morris_pair(m_j, P.mu, P.mu, rho_i, rho_j, x_ij, r2, P.eta2, grad, v_ij)
+                if kj == WALL and r2 < P.repulsion_cutoff * P.repulsion_cutoff:
+                    a += repulsion_pair(x_ij, wp.sqrt(r2), P.repulsion_strength, P.repulsion_cutoff)
         drho_rate[i] = rate
         interactions[i] = wp.int64(count)
         if is_fluid:
@@ -174,7 +184,8 @@ def build(config: KernelConfig):
 
     @wp.kernel
     def strain_and_density_rate(
-        grid: wp.uint64,
+        neighbours: wp.array2d(dtype=wp.int32),
+        counts: wp.array(dtype=wp.int32),
         x: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         drho: wp.array(dtype=scalar),
@@ -196,30 +207,29 @@ def build(config: KernelConfig):
         rate = zero
         eps = matd()
         count = int(0)
-        for image in range(n_images):
-            q, needed = image_point(x_i, image, P)
-            if needed:
-                for j in wp.hash_grid_query(grid, q, P.query_radius):
-                    if kind[j] == INACTIVE:
-                        continue
-                    x_ij = q - x[j]
-                    r2 = wp.dot(x_ij, x_ij)
-                    if r2 >= support2 or r2 == zero:
-                        continue
-                    r = wp.sqrt(r2)
-                    grad = (dWdr(r, P.inv_h, P.kernel_norm) / r) * x_ij
-                    v_ij = v_i - v[j]
-                    m_j = mass[j]
-                    rate += density_rate_pair(m_j, v_ij, grad)
-                    eps += visc.strain_pair(m_j / (P.rho0 + drho[j]), -v_ij, grad)
-                    count += 1
+        for n in range(counts[i]):
+            entry = neighbours[i, n]
+            j = entry >> 2
+            if kind[j] == INACTIVE:
+                continue
+            x_ij = pair_vector(x_i, x[j], entry & 3, P)
+            r2 = wp.dot(x_ij, x_ij)
+            if r2 >= support2 or r2 == zero:
+                continue
+            grad = grad_factor(r2, P.inv_h, P.kernel_norm) * x_ij
+            v_ij = v_i - v[j]
+            m_j = mass[j]
+            rate += density_rate_pair(m_j, v_ij, grad)
+            eps += visc.strain_pair(m_j / (P.rho0 + drho[j]), -v_ij, grad)
+            count += 1
         drho_rate[i] = rate
         strain[i] = eps
         interactions[i] = wp.int64(count)
 
     @wp.kernel
     def momentum_strain(
-        grid: wp.uint64,
+        neighbours: wp.array2d(dtype=wp.int32),
+        counts: wp.array(dtype=wp.int32),
         x: wp.array(dtype=vec3),
         drho: wp.array(dtype=scalar),
         pressure: wp.array(dtype=scalar),
@@ -244,25 +254,23 @@ def build(config: KernelConfig):
         p_i = pressure[i]
         eps_i = strain[i]
         a = vec3()
-        for image in range(n_images):
-            q, needed = image_point(x_i, image, P)
-            if needed:
-                for j in wp.hash_grid_query(grid, q, P.query_radius):
-                    kj = kind[j]
-                    if kj == INACTIVE:
-                        continue
-                    x_ij = q - x[j]
-                    r2 = wp.dot(x_ij, x_ij)
-                    if r2 >= support2 or r2 == zero:
-                        continue
-                    r = wp.sqrt(r2)
-                    grad = (dWdr(r, P.inv_h, P.kernel_norm) / r) * x_ij
-                    m_j = mass[j]
-                    rho_j = P.rho0 + drho[j]
-                    a += pressure_pair(m_j, p_i, rho_i, pressure[j], rho_j, grad)
-                    a += visc.strain_stress_pair(m_j, P.mu, eps_i, rho_i, P.mu, strain[j], rho_j, grad)
-                    if kj == WALL:
-                        a += repulsion_pair(x_ij, r, P.repulsion_strength, P.repulsion_cutoff)
+        for n in range(counts[i]):
+            entry = neighbours[i, n]
+            j = entry >> 2
+            kj = kind[j]
+            if kj == INACTIVE:
+                continue
+            x_ij = pair_vector(x_i, x[j], entry & 3, P)
+            r2 = wp.dot(x_ij, x_ij)
+            if r2 >= support2 or r2 == zero:
+                continue
+            grad = grad_factor(r2, P.inv_h, P.kernel_norm) * x_ij
+            m_j = mass[j]
+            rho_j = P.rho0 + drho[j]
+            a += pressure_pair(m_j, p_i, rho_i, pressure[j], rho_j, grad)
+            a += visc.strain_stress_pair(m_j, P.mu, eps_i, rho_i, P.mu, strain[j], rho_j, grad)
+            if kj == WALL and r2 < P.repulsion_cutoff * P.repulsion_cutoff:
+                a += repulsion_pair(x_ij, wp.sqrt(r2), P.repulsion_strength, P.repulsion_cutoff)
         a += P.body_force
         accel[i] = a
         wp.atomic_max(accel_max, chunk, wp.length(a))
@@ -290,6 +298,7 @@ def build(config: KernelConfig):
         momentum_strain=momentum_strain,
         update_pressure=update_pressure,
         pressure_of=pressure_of,
+        pair_vector=pair_vector,
         image_point=image_point,
         W=W,
         dWdr=dWdr,

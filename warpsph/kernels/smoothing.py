@@ -96,4 +96,23 @@ def build(name: str, scalar):
     else:
         raise ValueError(f"unknown smoothing kernel {name!r}; choose one of {sorted(SUPPORT_FACTOR)}")
 
-    return SimpleNamespace(value=value, dwdr=dwdr, name=name)
+    if name == "gaussian":
+        q2_max = scalar(9.0)
+
+        @wp.func
+        def grad_factor(r2: scalar, inv_h: scalar, norm: scalar):
+            """(1/r) dW/dr from r^2: grad_i W_ij = grad_factor * x_ij; no sqrt for the Gaussian."""
+            q2 = r2 * inv_h * inv_h
+            if q2 >= q2_max:
+                return scalar(0.0)
+            return -two * inv_h * inv_h * norm * wp.exp(-q2)
+
+    else:
+
+        @wp.func
+        def grad_factor(r2: scalar, inv_h: scalar, norm: scalar):
+            """(1/r) dW/dr from r^2: grad_i W_ij = grad_factor * x_ij (r > 0)."""
+            r = wp.sqrt(r2)
+            return dwdr(r, inv_h, norm) / r
+
+    return SimpleNamespace(value=value, dwdr=dwdr, grad_factor=grad_factor, name=name)
