@@ -168,7 +168,7 @@ def build_domain(walls, ports, dx: float, n_layers: int = 4, name: str = "domain
     n_layers = int(n_layers)
     if not dx > 0 or n_layers < 1:
         raise GeometryError(f"{name}: need dx > 0 and n_layers >= 1 (got dx={dx}, n_layers={n_layers})")
-    walls = [w for w in walls]
+    walls = list(walls)
     for w in walls:
         if w.closed:
             raise GeometryError(f"{w.name}: a closed wall curve cannot bound a channel; pass it as an obstacle")
@@ -209,10 +209,10 @@ def build_domain(walls, ports, dx: float, n_layers: int = 4, name: str = "domain
         seg_a.append(a); seg_b.append(b); seg_part.append(np.full(len(a), i))
     seg_a, seg_b, seg_part = np.vstack(seg_a), np.vstack(seg_b), np.concatenate(seg_part)
 
-    ports_out = [_make_port(spec, p0, p1, k, dx, n_layers, lattice_origin, seg_a[0])
+    origin = seg_a[0] if lattice_origin is None else np.asarray(lattice_origin, float)
+    ports_out = [_make_port(spec, p0, p1, k, dx, n_layers, origin)
                  for k, (spec, p0, p1) in enumerate(port_specs)]
     ext_curves = _extend_walls(wall_objs, seq, ports_out, dx, n_layers)
-    origin = seg_a[0] if lattice_origin is None else np.asarray(lattice_origin, float)
     fluid = _fill_fluid(seg_a, seg_b, seg_part, dx, origin)
     wall_ps = _wall_particles(ext_curves, seg_a, seg_b, ports_out, dx, n_layers)
     dom = FlowDomain(dx, fluid, wall_ps, ext_curves, ports_out, name,
@@ -278,7 +278,8 @@ def _label(part) -> str:
     return obj.name if kind == "wall" else obj.label
 
 
-def _make_port(spec: PortSpec, p0, p1, index, dx, n_layers, origin, default_origin) -> Port:
+def _make_port(spec: PortSpec, p0, p1, index, dx, n_layers, origin) -> Port:
+    """The Port for spec on the CCW loop segment p0 -> p1, with its entry/exit layers."""
     if spec.kind not in ("inlet", "outlet"):
         raise GeometryError(f"port '{spec.name}': kind must be 'inlet' or 'outlet', not {spec.kind!r}")
     w = np.linalg.norm(p1 - p0)
@@ -287,7 +288,6 @@ def _make_port(spec: PortSpec, p0, p1, index, dx, n_layers, origin, default_orig
                             f"= {MIN_APERTURE * dx:.3e} m at {fmt_xy(0.5 * (p0 + p1))}")
     outward = perp_right((p1 - p0) / w)                  # CCW loop: fluid on the left
     direction = outward if spec.kind == "outlet" else -outward
-    origin = default_origin if origin is None else origin
     pts, layer = port_layer_points(p0, p1, outward, dx, n_layers, origin)
     layers = ParticleSet.make(pts, np.broadcast_to(direction, pts.shape), layer, dx, index)
     return Port(spec.name, spec.kind, p0, p1, direction, layers)

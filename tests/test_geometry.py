@@ -451,3 +451,14 @@ def test_step_channel_with_grains_corners():
     with pytest.raises(GeometryError, match=r"aperture 3\.000e-04 m between lower wall and triangle grain .* at " + XY):
         g.from_polylines(lower, upper, [((0, 0), (0, 1e-3))], [((3e-3, -0.5e-3), (3e-3, 1e-3))], dx=1e-4,
                          obstacles=[tri])
+
+
+def test_open_boundary_and_closed_channel_wall():
+    lower = WallCurve.from_points([[0, 0], [2e-3, 0]])
+    upper = WallCurve.from_points([[0, 1e-3], [2e-3, 1e-3]])
+    with pytest.raises(GeometryError, match=r"the boundary is open after (lower|upper) wall: nothing continues "
+                                            r"it at " + XY):
+        g.from_polylines(lower, upper, [((0, 0), (0, 1e-3))], [], dx=1e-4)
+    ring = WallCurve.from_points([[0, 0], [1e-3, 0], [1e-3, 1e-3]], closed=True, name="ring")
+    with pytest.raises(GeometryError, match="ring: a closed wall curve cannot bound a channel"):
+        g.build_domain([ring], [], 1e-4)
