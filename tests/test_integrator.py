@@ -138,3 +138,44 @@ def test_fixed_dt_within_limits_is_silent_and_used():
         assert sim.time == pytest.approx(2e-4, rel=1e-12)
     finally:
         sim.close()
+
+
+# ---------------------------------------------------------------------- precision
+T_END = 0.0225  # s: 60 steps of the viscous limit, early start-up (u_max = 4.5e-6 m/s, 0.18 of steady)
+
+
+@pytest.fixture(scope="module")
+def poiseuille_profiles():
+    out = {}
+    for precision in ("fp32", "fp64"):
+        case = warpsph.poiseuille(n_across=20, precision=precision)
+        sim = warpsph.Simulation(case, threads=2)
+        try:
+            sim.advance_to(T_END)
+            y, u = sim.profile()
+        finally:
+            sim.close()
+        out[precision] = (case, sim.steps, y, u)
+    return out
+
+
+def test_fp32_and_fp64_agree(poiseuille_profiles):
+    """The drho formulation keeps float32 right (docs/physics.md): the two profiles agree to
+    1e-4 of u_max (measured 2.6e-7) -- a float32 run evolving rho itself would not."""
+    _, steps32, y32, u32 = poiseuille_profiles["fp32"]
+    _, steps64, y64, u64 = poiseuille_profiles["fp64"]
+    assert steps32 == steps64 == 60
+    np.testing.assert_array_equal(y32, y64)
+    assert np.max(np.abs(u32 - u64)) < 1e-4 * np.max(np.abs(u64))
+
+
+@pytest.mark.parametrize("precision", ["fp32", "fp64"])
+def test_poiseuille_matches_morris_series(poiseuille_profiles, precision):
+    """Both within 1% relative L2 of the series solution (measured 0.83% for both: the
+    discretisation error at 20 across, not the precision)."""
+    case, _, y, u = poiseuille_profiles[precision]
+    exact = case.exact(y, T_END)
+    np.testing.assert_allclose(exact, R.morris_series(y, T_END, 2e-4, 1e-3, 1e-6), rtol=1e-10, atol=1e-15)
+    err = np.linalg.norm(u - exact) / np.linalg.norm(exact)
+    assert err < 0.01, err
+    assert np.max(exact) > 0.15 * 2.5e-5  # the flow has started: the test is not of a fluid at rest
