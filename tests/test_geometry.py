@@ -217,6 +217,15 @@ def test_orthogonal_intersection_symmetric_about_diagonal(cases, part):
     assert same_set(mirror(p), p, 1e-12 * 1e-3)
 
 
+def test_orthogonal_intersection_mirror_maps_normals_and_layers(cases):
+    d = cases["cross"]
+    for ps in (d.walls, d.port_layers):
+        dist, idx = cKDTree(ps.points).query(mirror(ps.points))
+        assert dist.max() < 1e-15
+        assert np.allclose(mirror(ps.normals), ps.normals[idx], atol=1e-12)
+        assert np.array_equal(ps.layer, ps.layer[idx])
+
+
 def test_orthogonal_intersection_layout(cases):
     d = cases["cross"]
     names = {p.name: p for p in d.ports}
@@ -267,6 +276,14 @@ def test_aperture_smaller_than_4dx():
                                             r"smaller than 4 dx = 4\.000e-04 m at \(x, y\) = \(1\.[2-8]\d\de-03, "
                                             r"9\.000e-04\) m"):
         g.from_polylines(lower, upper, [((0, 0), (0, 1e-3))], [((3e-3, 0), (3e-3, 1e-3))], dx=1e-4)
+
+
+def test_varying_aperture_pinched_shut():
+    # a < 0 narrows the middle of each period: aperture 0.75 mm - 2|a| = 0.05 mm = 2 dx at x = 0.5, 1.5, 2.5 mm
+    with pytest.raises(GeometryError, match=r"varying_aperture\(a=-0.00035\): aperture 5\.\d{3}e-05 m between "
+                                            r"(upper wall and lower wall|lower wall and upper wall) is smaller than "
+                                            r"4 dx = 1\.000e-04 m at \(x, y\) = \([0-9.]+e-0[34], 3\.7\d\de-04\) m"):
+        g.varying_aperture(-3.5e-4)
 
 
 def test_port_narrower_than_4dx():
