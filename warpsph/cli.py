@@ -14,7 +14,7 @@ from .errors import InstabilityError, ParameterError
 
 #: modules that add sub-commands: each has ``add_commands(subparsers)`` registering parsers
 #: whose ``func(args) -> int`` runs them
-COMMAND_MODULES = ["warpsph.cli_validate"]
+COMMAND_MODULES = ["warpsph.cli_validate", "warpsph.cli_run"]
 
 
 def build_parser() -> argparse.ArgumentParser:
