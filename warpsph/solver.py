@@ -156,24 +156,29 @@ class Solver:
 
         self.launch_rates_n = rate_launches(accel_max_n)
         self.launch_rates_star = rate_launches(accel_max_star)
-        zero = scalar(0.0)
+        self.dt_value = wp.zeros(1, dtype=scalar, device=device)
+        self._dt_host = wp.zeros(1, dtype=scalar, device="cpu", pinned=wp.get_device(device).is_cuda)
         self.launch_predictor = rec(
             self.integrator.predictor,
             n,
-            lambda o, c: [s.kind, self.accel, self.drho_rate, zero, P, o,
+            lambda o, c: [s.kind, self.accel, self.drho_rate, self.dt_value, P, o,
                           s.x, s.v, s.drho, s.pressure, s.x_saved, s.v_saved, s.drho_saved],
         )
         self.launch_corrector = rec(
             self.integrator.corrector,
             n,
             lambda o, c: [s.kind, self.accel, self.drho_rate, s.x_saved, s.v_saved, s.drho_saved,
-                          self.x_at_build, zero, P, o, c,
+                          self.x_at_build, self.dt_value, P, o, c,
                           s.x, s.v, s.drho, s.pressure, displacement_max, speed_max],
         )
         self._accel_max_n = accel_max_n
         self._motion = self.reductions[nc : 3 * nc]
         self._accel_max_star = accel_max_star
         self.launch_pressure()
+        # CUDA: the two halves of the step (around the dt readback) are captured as graphs
+        # on the first step, when there are no host-side hooks in them
+        self.use_graphs = wp.get_device(device).is_cuda and not profile
+        self._graphs = None
 
     # -- the step -------------------------------------------------------------------------
     def request_rebuild(self) -> None:
@@ -215,14 +220,34 @@ class Solver:
         for launch in launches:
             self.profile(launch.kernel.key, launch)
 
+    def _first_half(self) -> None:
+        self._accel_max_n.zero_()
+        self._accel_max_star.zero_()
+        self._rates(self.launch_rates_n)
+
+    def _second_half(self) -> None:
+        self.profile("predictor", self.launch_predictor)
+        self._rates(self.launch_rates_star)
+        self.profile("corrector", self.launch_corrector)
+
+    def _capture_graphs(self) -> None:
+        graphs = []
+        for half in (self._first_half, self._second_half):
+            with wp.ScopedCapture(device=self.model.device) as capture:
+                half()
+            graphs.append(capture.graph)
+        self._graphs = graphs
+
     def step(self, dt_max: float | None = None) -> float:
         """Advance one step, no longer than ``dt_max`` [s] if given; returns the dt used [s]."""
         prof = self.profile
         if self._rebuild_needed:
             prof("grid_build", self._rebuild)
-        self._accel_max_n.zero_()
-        self._accel_max_star.zero_()
-        self._rates(self.launch_rates_n)
+        graphs = self._graphs if (self.use_graphs and not self.stage_hooks) else None
+        if graphs is not None:
+            wp.capture_launch(graphs[0])
+        else:
+            self._first_half()
         # the one readback per step: |a|max at n (dt), displacement and |v| since the build
         nc = self.launcher.n_chunks
         red = prof("readback", self.reductions.numpy)
@@ -232,13 +257,16 @@ class Solver:
         dt = self.params.time_step(self.accel_max)
         if dt_max is not None:
             dt = min(dt, dt_max)
-        self.launch_predictor.set("dt", dt)
-        self.launch_corrector.set("dt", dt)
-        prof("predictor", self.launch_predictor)
-        self._rates(self.launch_rates_star)
-        prof("corrector", self.launch_corrector)
+        self._dt_host.numpy()[0] = dt
+        wp.copy(self.dt_value, self._dt_host)
+        if graphs is not None:
+            wp.capture_launch(graphs[1])
+        else:
+            self._second_half()
         for hook in self.step_hooks:
             prof("boundaries", hook, self, dt)
+        if self.use_graphs and self._graphs is None and not self.stage_hooks:
+            self._capture_graphs()  # kernels are loaded now; capture for the following steps
         self.state.time += dt
         self.state.step += 1
         self.steps_since_build += 1

@@ -5,7 +5,9 @@ Per step n -> n+1 (see docs/physics.md):
   corrector  v' = v0 + dt/2 a*, rho' = rho0 + dt/2 drho*/dt, x' = x0 + dt/2 v'
              then v = 2v' - v0, rho = 2rho' - rho0, x = 2x' - x0.
 Fluid integrates x, v and rho; entry and exit particles move with their (externally set)
-velocity and integrate rho; walls integrate rho only.
+velocity and integrate rho; walls integrate rho only. dt is read from a one-element device
+array (``dt_value[0]``) so that the host can change it without re-recording launches and a
+CUDA graph of the step stays valid.
 """
 
 
@@ -32,7 +34,7 @@ def build(precision: str):
         kind: wp.array(dtype=wp.int32),
         accel: wp.array(dtype=vec3),
         drho_rate: wp.array(dtype=scalar),
-        dt: scalar,
+        dt_value: wp.array(dtype=scalar),
         P: Params,
         offset: int,
         x: wp.array(dtype=vec3),
@@ -50,7 +52,7 @@ def build(precision: str):
         x_saved[i] = x[i]
         v_saved[i] = v[i]
         drho_saved[i] = drho[i]
-        hdt = half * dt
+        hdt = half * dt_value[0]
         if k != WALL:
             x[i] = x[i] + hdt * v[i]
         if k == FLUID:
@@ -68,7 +70,7 @@ def build(precision: str):
         v_saved: wp.array(dtype=vec3),
         drho_saved: wp.array(dtype=scalar),
         x_at_build: wp.array(dtype=vec3),
-        dt: scalar,
+        dt_value: wp.array(dtype=scalar),
         P: Params,
         offset: int,
         chunk: int,
@@ -83,6 +85,7 @@ def build(precision: str):
         k = kind[i]
         if k == INACTIVE:
             return
+        dt = dt_value[0]
         hdt = half * dt
         if k == FLUID:
             v_half = v_saved[i] + hdt * accel[i]
