@@ -51,7 +51,10 @@ class RecordedLaunch:
             for cmd in self.commands:
                 cmd.launch()
         else:
-            for f in [self.pool.submit(cmd.launch) for cmd in self.commands]:
+            # the calling thread runs the first chunk itself: one hand-off fewer per launch
+            pending = [self.pool.submit(cmd.launch) for cmd in self.commands[1:]]
+            self.commands[0].launch()
+            for f in pending:
                 f.result()
 
 
@@ -59,7 +62,8 @@ class Launcher:
     def __init__(self, device: str, threads: int | None = None):
         self.device = device
         self.threads = default_threads(device) if threads is None else max(1, int(threads))
-        self.pool = ThreadPoolExecutor(self.threads, thread_name_prefix="warpsph") if self.threads > 1 else None
+        self.pool = (ThreadPoolExecutor(self.threads - 1, thread_name_prefix="warpsph")
+                     if self.threads > 1 else None)
 
     @property
     def n_chunks(self) -> int:
