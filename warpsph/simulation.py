@@ -37,9 +37,14 @@ class Simulation:
         self.case = case
         self.params = case.params
         self.device = check_device(device)
+        if capacity is None:
+            capacity = getattr(case, "capacity", None)  # open-boundary cases ask for spare slots
         self.model, self.state = builder.build(case.particles, case.params, self.device, capacity)
         self.solver = Solver(self.model, self.state, case.params, case.extent, threads=threads, profile=profile)
         self._probe = probes.build(self.solver.config)
+        #: open-boundary runtime (warpsph.boundaries) when the case has entry/exit layers
+        spec = getattr(case, "open_boundaries", None)
+        self.boundaries = spec.attach(self.solver) if spec is not None else None
 
     # -- running --------------------------------------------------------------------------
     @property

@@ -1,0 +1,180 @@
+"""Channels with open entry/exit layers instead of periodic ends (the paper's Fig. 2 set-up and
+the parallel-plate model of section 4.2).
+
+Fluid fills 0 <= x < length, 0 <= y < gap; ``n_layers = ceil(support/dx)`` columns of entry
+particles lie upstream of the inlet x = 0 and as many exit columns downstream of the outlet
+x = length; the walls (dummy rows below y = 0 and above y = gap) run alongside the layers.
+The returned Case carries ``case.open_boundaries`` (an :class:`~warpsph.boundaries.OpenBoundaries`)
+and ``case.capacity``; :class:`~warpsph.simulation.Simulation` attaches them.
+
+Driving (``driving``):
+* "body-force": the hydraulic gradient as the body force g dh/dx; both layers take their
+  velocity from the neighbouring fluid and hold the same pressure (0): no flow rate is
+  prescribed, it comes out of the momentum balance (the cubic-law check is not circular).
+* "pressure": no body force; the entry layers hold p = rho g dh/dx (length + depth) and the
+  exit layers p = 0 (the layers' centres are length + depth apart), velocities from the fluid.
+* "velocity": the entry layers carry a prescribed profile (``inlet_profile``; default the
+  cubic-law parabola) and the exit layers p = 0: flow-rate driving, as for fractures.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..analysis import analytic
+from ..boundaries import InletProfile, OpenBoundaries, OpenPort, check_driving
+from ..builder import ParticleArrays
+from ..errors import ParameterError
+from ..kinds import FLUID, WALL
+from ..params import FlowScales, FluidParams, NumericsParams, resolve
+from .base import Case
+
+MIN_ACROSS = 4
+DRIVINGS = ("body-force", "pressure", "velocity")
+
+
+def open_channel(
+    name: str,
+    n_across: int,
+    gap: float,
+    length: float,
+    kinematic_viscosity: float,
+    density: float,
+    body_force: float = 0.0,
+    plate_velocity: float = 0.0,
+    inlet_profile=None,
+    inlet_pressure: float | None = 0.0,
+    outlet_pressure: float | None = 0.0,
+    velocity_scale: float | None = None,
+    force_scale: float | None = None,
+    scheme: str = "default",
+    probe_x: float | None = None,
+    **numerics_kwargs,
+) -> Case:
+    """A channel with entry layers upstream of x = 0 and exit layers downstream of x = length."""
+    if not isinstance(n_across, int) or isinstance(n_across, bool) or n_across < MIN_ACROSS:
+        raise ParameterError(f"n_across must be an integer >= {MIN_ACROSS} (particles across the gap), got {n_across!r}")
+    for label, value in (("gap", gap), ("length", length), ("viscosity", kinematic_viscosity), ("density", density)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            raise ParameterError(f"{label} must be positive, got {value!r}")
+    dx = gap / n_across
+    numerics = NumericsParams.for_scheme(scheme, dx=dx, **numerics_kwargs)
+    n_layers = numerics.wall_layers
+    n_along = round(length / dx)
+    if abs(n_along * dx - length) > 1e-6 * length:
+        raise ParameterError(f"length {length!r} m must be a whole number of dx = gap/n_across = {dx:.4g} m")
+    if n_along * dx < 2 * numerics.support_radius:
+        raise ParameterError(f"length {length!r} m must be at least twice the support ({numerics.support_radius:.4g} m)")
+    fluid = FluidParams(density=density, viscosity=kinematic_viscosity * density)
+    ports = [
+        OpenPort("inlet", "inlet", (0.0, 0.0), (0.0, gap), (1.0, 0.0), velocity=inlet_profile, pressure=inlet_pressure),
+        OpenPort("outlet", "outlet", (length, 0.0), (length, gap), (1.0, 0.0), pressure=outlet_pressure),
+    ]
+    check_driving((body_force, 0.0), ports, plate_velocity)
+    if velocity_scale is None:
+        velocity_scale = max(plate_velocity, body_force * gap * gap / (8.0 * kinematic_viscosity))
+        if ports[0].velocity is not None:
+            velocity_scale = max(velocity_scale, float(ports[0].velocity.values(129, gap).max()))
+    scales = FlowScales(velocity=velocity_scale, length=gap, body_force=body_force if force_scale is None else force_scale)
+    params = resolve(fluid, numerics, scales, body_force=(body_force, 0.0, 0.0))
+    spec = OpenBoundaries(ports, dx, n_layers)
+
+    xs_fluid = (np.arange(n_along) + 0.5) * dx
+    xs_all = (np.arange(-n_layers, n_along + n_layers) + 0.5) * dx
+    ys = (np.arange(n_across) + 0.5) * dx
+    wall_off = (np.arange(n_layers) + 0.5) * dx
+
+    def grid(xs, yv):
+        gx, gy = np.meshgrid(xs, yv, indexing="xy")
+        return np.column_stack([gx.ravel(), gy.ravel()])
+
+    fluid_pos = grid(xs_fluid, ys)
+    lower, upper = grid(xs_all, -wall_off), grid(xs_all, gap + wall_off)
+    layer_pos, layer_kind, layer_vel = spec.layer_particles()
+    position = np.vstack([fluid_pos, layer_pos, lower, upper])
+    kind = np.concatenate([np.full(len(fluid_pos), FLUID), layer_kind, np.full(len(lower) + len(upper), WALL)])
+    velocity = np.zeros((len(position), 3))
+    velocity[len(fluid_pos):len(fluid_pos) + len(layer_pos)] = layer_vel
+    wall_velocity = np.zeros((len(position), 3))
+    wall_velocity[len(position) - len(upper):, 0] = plate_velocity
+    wall_velocity[len(fluid_pos):len(fluid_pos) + len(layer_pos)] = layer_vel
+    particles = ParticleArrays(position=position, kind=kind, volume=dx * dx, velocity=velocity,
+                               wall_velocity=wall_velocity)
+    spec.check(position, kind, numerics.support_radius)
+    margin = (n_layers + 4) * dx
+    extent = (np.array([-margin, -margin, 0.0]), np.array([n_along * dx + margin, gap + margin, 0.0]))
+    info = {
+        "case": name, "gap": gap, "length": n_along * dx, "n_across": n_across, "n_along": n_along, "dx": dx,
+        "wall_layers": n_layers, "open_layers": n_layers, "kinematic_viscosity": kinematic_viscosity,
+        "body_force": body_force, "plate_velocity": plate_velocity,
+        "inlet": ports[0].velocity.description if ports[0].velocity is not None else "from fluid",
+        "inlet_pressure": inlet_pressure, "outlet_pressure": outlet_pressure,
+    }
+    case = Case(name=name, particles=particles, params=params, extent=extent,
+                probe_x=0.5 * n_along * dx if probe_x is None else probe_x, probe_y=ys.copy(), info=info)
+    case.open_boundaries = spec
+    case.capacity = len(position) + spec.extra_capacity()
+    return case
+
+
+def poiseuille_open(n_across: int = 40, gap: float = 1.0e-3, length: float = 1.0e-3, body_force: float = 2.0e-4,
+                    kinematic_viscosity: float = 1.0e-6, density: float = 1000.0, scheme: str = "default",
+                    **kwargs) -> Case:
+    """Start-up Poiseuille flow (Morris et al.'s parameters) with open entry/exit layers,
+    driven by the body force; probe line x = 0.5 mm (the middle of the 1 mm channel)."""
+    case = open_channel("poiseuille-open", n_across, gap, length, kinematic_viscosity, density, body_force=body_force,
+                        scheme=scheme, probe_x=min(0.5e-3, 0.5 * length), **kwargs)
+    case.exact = lambda y, t: analytic.poiseuille_velocity(y, t, body_force, kinematic_viscosity, gap)
+    return case
+
+
+def couette_open(n_across: int = 40, gap: float = 1.0e-3, length: float = 1.0e-3, plate_velocity: float = 2.5e-5,
+                 kinematic_viscosity: float = 1.0e-6, density: float = 1000.0, scheme: str = "default",
+                 **kwargs) -> Case:
+    """Start-up Couette flow with open entry/exit layers (upper plate at ``plate_velocity``)."""
+    if not (isinstance(plate_velocity, (int, float)) and plate_velocity > 0 and math.isfinite(plate_velocity)):
+        raise ParameterError(f"plate_velocity must be positive, got {plate_velocity!r}")
+    case = open_channel("couette-open", n_across, gap, length, kinematic_viscosity, density,
+                        plate_velocity=plate_velocity, scheme=scheme, probe_x=min(0.5e-3, 0.5 * length), **kwargs)
+    case.exact = lambda y, t: analytic.couette_velocity(y, t, plate_velocity, kinematic_viscosity, gap)
+    return case
+
+
+def parallel_plate(gradient: float, n_across: int = 40, aperture: float = 1.0e-3, length: float = 5.0e-3,
+                   density: float = analytic.RHO_WATER, viscosity: float = analytic.MU_WATER, g: float = analytic.G,
+                   driving: str = "body-force", inlet_profile=None, scheme: str = "default", **kwargs) -> Case:
+    """The parallel-plate model of section 4.2: 5 mm x 1 mm, water, hydraulic gradient dh/dx.
+
+    dx = aperture / n_across (0.025 mm at 40 across), h = 1.1 dx; c0 from Morris's criteria with
+    the cubic-law peak velocity 1.5 v (eq. 16) as the velocity scale. Probe: x = length / 2.
+    """
+    if driving not in DRIVINGS:
+        raise ParameterError(f"driving must be one of {', '.join(DRIVINGS)}; got {driving!r}")
+    if not (isinstance(gradient, (int, float)) and math.isfinite(gradient)):
+        raise ParameterError(f"hydraulic gradient must be a finite number, got {gradient!r}")
+    if gradient < 0:
+        raise ParameterError(f"hydraulic gradient must be >= 0 (head drop along +x), got {gradient!r}")
+    nu = viscosity / density
+    v_mean = analytic.cubic_law_mean_velocity(aperture, gradient, density, viscosity, g)
+    force = analytic.body_force_for_gradient(gradient, g)
+    scale = 1.5 * v_mean if v_mean > 0 else None
+    dx = aperture / n_across
+    if driving == "body-force":
+        kw = dict(body_force=force, inlet_pressure=0.0, outlet_pressure=0.0)
+    elif driving == "pressure":
+        n_layers = NumericsParams(dx=dx, **{k: v for k, v in kwargs.items() if k in ("h_factor", "kernel")}).wall_layers
+        dp = density * g * gradient * (length + n_layers * dx)
+        kw = dict(body_force=0.0, inlet_pressure=dp, outlet_pressure=0.0)
+    else:
+        profile = InletProfile.poiseuille(mean_velocity=v_mean) if inlet_profile is None else inlet_profile
+        kw = dict(body_force=0.0, inlet_profile=profile, inlet_pressure=None, outlet_pressure=0.0)
+    if gradient == 0 and driving != "velocity":
+        raise ParameterError("hydraulic gradient is zero and nothing else drives the flow (no inlet velocity): "
+                             "give --gradient > 0")
+    case = open_channel("parallel-plate", n_across, aperture, length, nu, density, velocity_scale=scale,
+                        force_scale=force, scheme=scheme, probe_x=0.5 * length, **kw, **kwargs)
+    case.info.update(gradient=gradient, driving=driving, mean_velocity_cubic_law=v_mean, g=g,
+                     reynolds=analytic.reynolds_number(v_mean, aperture, nu))
+    return case
