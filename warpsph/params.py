@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass
 
 from .errors import ParameterError
 from .kernels import smoothing
@@ -115,6 +115,9 @@ class NumericsParams:
     repulsion_cutoff: r0 of eq. 12 [m]; None: dx.
     neighbour_skin: extra query radius [m] so the grid need not be rebuilt every step;
         None: 0.1 dx. The grid is rebuilt once any particle moved half of it.
+    morris_regularisation: eta^2 / h^2 in Morris's 1/(r^2 + eta^2) (0.01 in Morris et al.
+        1997). It weakens the nearest-neighbour coupling by ~1.2% at h = 1.1 dx, which shows
+        as a ~0.7% too fast steady Poiseuille profile at any resolution (benchmarks/results.md).
     """
 
     dx: float
@@ -129,6 +132,7 @@ class NumericsParams:
     repulsion_strength: float | None = None
     repulsion_cutoff: float | None = None
     neighbour_skin: float | None = None
+    morris_regularisation: float = 0.01
 
     def __post_init__(self):
         _positive("numerics.dx", self.dx)
@@ -146,6 +150,9 @@ class NumericsParams:
         ):
             raise ParameterError(f"numerics.repulsion_strength must be >= 0, got {self.repulsion_strength!r}")
         _positive("numerics.repulsion_cutoff", self.repulsion_cutoff, allow_none=True)
+        if not (isinstance(self.morris_regularisation, (int, float)) and math.isfinite(self.morris_regularisation)
+                and self.morris_regularisation >= 0):
+            raise ParameterError(f"numerics.morris_regularisation must be >= 0, got {self.morris_regularisation!r}")
         if self.neighbour_skin is not None and (not math.isfinite(self.neighbour_skin) or self.neighbour_skin < 0):
             raise ParameterError(f"numerics.neighbour_skin must be >= 0, got {self.neighbour_skin!r}")
 
@@ -251,7 +258,7 @@ class ResolvedParams:
         p.body_force = wp_vec3(scalar, self.body_force)
         p.repulsion_strength = self.repulsion_strength
         p.repulsion_cutoff = self.repulsion_cutoff
-        p.eta2 = 0.01 * h * h
+        p.eta2 = self.numerics.morris_regularisation * h * h
         if self.periodic_x is not None:
             p.x_min, p.period = self.periodic_x
         else:
@@ -343,6 +350,4 @@ __all__ = [
     "resolve",
     "morris_sound_speed",
     "SCHEMES",
-    "replace",
-    "field",
 ]
