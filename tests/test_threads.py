@@ -1,0 +1,26 @@
+"""Chunked multi-threaded launches give bit-for-bit the single-threaded result."""
+
+import numpy as np
+import pytest
+
+import warpsph
+
+
+@pytest.mark.parametrize("scheme", ["default", "paper"])
+def test_threads_bitwise_identical(scheme):
+    case = warpsph.poiseuille(n_across=10, scheme=scheme)
+    states = []
+    for threads in (1, 2, 3):
+        sim = warpsph.Simulation(case, threads=threads)
+        assert sim.solver.launcher.threads == threads
+        for _ in range(40):
+            sim.step()
+        states.append({name: getattr(sim.state, name).numpy().copy() for name in ("x", "v", "drho", "pressure")})
+        states[-1]["time"] = sim.time
+        sim.close()
+    for other in states[1:]:
+        assert other["time"] == states[0]["time"]
+        for name in ("x", "v", "drho", "pressure"):
+            assert np.array_equal(other[name], states[0][name]), name
+    # and the run did something: the fluid has started to move
+    assert np.abs(states[0]["v"][:, 0]).max() > 0
