@@ -330,3 +330,53 @@ def test_inactive_slots_are_never_neighbours():
     for k in ("v", "drho_rate", "accel", "interactions"):
         np.testing.assert_array_equal(ra[k], rb[k], err_msg=k)
     np.testing.assert_array_equal(b.solver.drho_rate.numpy()[a.n:], 0.0)
+
+
+def test_positions_just_outside_the_box():
+    """Between grid rebuilds the solver does not wrap positions (wrap_and_snapshot runs at a
+    rebuild only), so fluid can sit up to skin/2 beyond either end; the image logic must
+    still find every pair by its minimum image. The grid is built here without wrapping."""
+    s = Setup("strain", "extrapolated", seed=13, jitter=0.0)
+    x = s.state.x.numpy()
+    L = s.ch.periodic_x[1]
+    fluid = s.kind == FLUID
+    first = fluid & (s.ch.x[:, 0] < s.dx)
+    last = fluid & (s.ch.x[:, 0] > L - s.dx)
+    x[first, 0] = -0.04 * s.dx  # skin/2 = 0.05 dx
+    x[last, 0] = L + 0.04 * s.dx
+    wp.copy(s.state.x, wp.array(x, dtype=s.state.x.dtype, device="cpu"))
+    s.solver.launch_wrap = lambda: None  # rebuild the grid (and any lists) without wrapping
+    s.solver._rebuild()
+    s.set_v(s.v0)
+    got, ref = s.run(), s.reference(s.v0)
+    assert np.any(ref["x"][:, 0] < 0) and np.any(ref["x"][:, 0] >= L)
+    np.testing.assert_array_equal(got["interactions"], ref["interactions"])
+    for k in ("v", "drho_rate", "strain", "accel"):
+        assert rel_err(got[k], ref[k]) < TOL64, k
+
+
+def test_probe_kernel():
+    """Simulation.sample_velocity's kernel (kernels/probes.py) against numpy: a Shepard
+    average over every active particle, dummies included with their wall-model velocities
+    (what the kernel's docstring specifies; docs/physics.md's "Probes" says fluid only)."""
+    from warpsph.kernels import probes
+
+    s = Setup("morris", "extrapolated", seed=17)
+    s.set_v(s.v0)
+    got = s.run()  # sets the dummy velocities
+    L = s.ch.periodic_x[1]
+    ys = np.linspace(0.3, 7.7, 9) * s.dx
+    pts = np.column_stack([np.full(9, 0.2 * s.dx), ys, np.zeros(9)])  # near x = 0: images needed
+    k = s.solver.kernels
+    pw = wp.array(pts, dtype=k.types.vec3, device="cpu")
+    vel = wp.zeros(9, dtype=k.types.vec3, device="cpu")
+    wsum = wp.zeros(9, dtype=k.types.scalar, device="cpu")
+    st = s.state
+    wp.launch(probes.build(s.solver.config), 9, device="cpu",
+              inputs=[s.solver.grid.id, st.x, st.v, st.drho, st.kind, s.model.mass, s.solver.wp_params, pw, vel, wsum])
+    x = st.x.numpy()[: s.n]
+    d = R.min_image(pts[:, None, :] - x[None, :, :], s.ch.periodic_x)
+    w = R.kernel_w(np.linalg.norm(d, axis=-1), s.h) * (s.m / (RHO0 + st.drho.numpy()[: s.n]))[None, :]
+    ref_u = (w @ got["v"]) / w.sum(axis=1)[:, None]
+    np.testing.assert_allclose(wsum.numpy(), w.sum(axis=1), rtol=1e-12)
+    assert rel_err(vel.numpy(), ref_u) < 1e-12  # one weighted mean: roundoff
