@@ -1,7 +1,8 @@
 """Benchmark and user flow domains of the paper (SI units, metres).
 
-Every builder takes the particle spacing dx [m] and the number of dummy /
-port layers n_layers, returns a checked :class:`FlowDomain`.
+Every builder takes the particle spacing dx [m], the number of dummy / port
+layers n_layers and the kernel support radius support_dx [in dx] that the
+layers must fill (3.3 by default), and returns a checked :class:`FlowDomain`.
 """
 from __future__ import annotations
 
@@ -10,20 +11,20 @@ from pathlib import Path
 import numpy as np
 
 from .curves import WallCurve, load_wall_curves
-from .domain import FlowDomain, PortSpec, build_domain
+from .domain import SUPPORT_RADIUS, FlowDomain, PortSpec, build_domain
 from .errors import GeometryError, fmt_xy
 
 
 def parallel_plates(length: float = 5e-3, aperture: float = 1e-3, dx: float = 2.5e-5,
-                    n_layers: int = 4) -> FlowDomain:
+                    n_layers: int = 4, support_dx: float = SUPPORT_RADIUS) -> FlowDomain:
     """Walls y = 0 and y = aperture for x in [0, length]; inlet 'left' at x = 0 (+x), outlet 'right'."""
     lower = WallCurve.from_points([[0.0, 0.0], [length, 0.0]], name="lower wall")
     upper = WallCurve.from_points([[0.0, aperture], [length, aperture]], name="upper wall")
-    return _channel(lower, upper, dx, n_layers, "parallel_plates")
+    return _channel(lower, upper, dx, n_layers, "parallel_plates", support_dx)
 
 
 def varying_aperture(a: float, length: float = 3e-3, dx: float = 2.5e-5, n_layers: int = 4,
-                     n_samples: int | None = None) -> FlowDomain:
+                     n_samples: int | None = None, support_dx: float = SUPPORT_RADIUS) -> FlowDomain:
     """Paper eq. 17: y_lower = a cos(2000 pi x + 0.00025), y_upper = 0.00075 - y_lower [m].
 
     x in [0, length] (3 periods over 3 mm); inlet 'left', outlet 'right'.
@@ -37,29 +38,31 @@ def varying_aperture(a: float, length: float = 3e-3, dx: float = 2.5e-5, n_layer
 
     lower = WallCurve.from_function(y_lower, 0.0, length, n, name="lower wall")
     upper = WallCurve.from_function(lambda x: -y_lower(x) + 0.00075, 0.0, length, n, name="upper wall")
-    return _channel(lower, upper, dx, n_layers, f"varying_aperture(a={a:g})")
+    return _channel(lower, upper, dx, n_layers, f"varying_aperture(a={a:g})", support_dx)
 
 
-def _channel(lower: WallCurve, upper: WallCurve, dx, n_layers, name) -> FlowDomain:
+def _channel(lower: WallCurve, upper: WallCurve, dx, n_layers, name, support_dx) -> FlowDomain:
     """Two walls from left to right, inlet 'left' joins their first points, outlet 'right' their last."""
     ports = [PortSpec(tuple(lower.points[0]), tuple(upper.points[0]), "inlet", "left"),
              PortSpec(tuple(lower.points[-1]), tuple(upper.points[-1]), "outlet", "right")]
-    return build_domain([lower, upper], ports, dx, n_layers, name, lattice_origin=(0.0, 0.0))
+    return build_domain([lower, upper], ports, dx, n_layers, name, lattice_origin=(0.0, 0.0),
+                        support_dx=support_dx)
 
 
 def orthogonal_intersection(width: float = 0.5e-3, branch_length: float = 1e-3, dx: float = 2.5e-5,
-                            n_layers: int = 4) -> FlowDomain:
+                            n_layers: int = 4, support_dx: float = SUPPORT_RADIUS) -> FlowDomain:
     """A cross centred at the origin: branches left, right, up, down of the given width.
 
     Each branch runs branch_length beyond the central width x width square;
     inlets 'left' (+x) and 'down' (+y), outlets 'right' and 'up'.  The
     particle sets are symmetric about the diagonal y = x.
     """
-    return _intersection(0.0, width, branch_length, dx, n_layers, "orthogonal_intersection")
+    return _intersection(0.0, width, branch_length, dx, n_layers, "orthogonal_intersection", support_dx)
 
 
 def asymmetric_intersection(alpha_deg: float, width: float = 0.5e-3, branch_length: float = 1e-3,
-                            dx: float = 2.5e-5, n_layers: int = 4) -> FlowDomain:
+                            dx: float = 2.5e-5, n_layers: int = 4,
+                            support_dx: float = SUPPORT_RADIUS) -> FlowDomain:
     """The orthogonal intersection with the RIGHT branch rotated by alpha_deg CLOCKWISE about the centre.
 
     The right branch turns down, back toward the 'down' inlet, so its axis
@@ -71,10 +74,10 @@ def asymmetric_intersection(alpha_deg: float, width: float = 0.5e-3, branch_leng
     branch's lower wall meeting the down branch before the 'down' inlet.
     """
     return _intersection(float(alpha_deg), width, branch_length, dx, n_layers,
-                         f"asymmetric_intersection(alpha={alpha_deg:g})")
+                         f"asymmetric_intersection(alpha={alpha_deg:g})", support_dx)
 
 
-def _intersection(alpha_deg, width, branch_length, dx, n_layers, name) -> FlowDomain:
+def _intersection(alpha_deg, width, branch_length, dx, n_layers, name, support_dx) -> FlowDomain:
     h = 0.5 * width
     E = h + branch_length
     al = np.radians(alpha_deg)
@@ -104,7 +107,7 @@ def _intersection(alpha_deg, width, branch_length, dx, n_layers, name) -> FlowDo
              PortSpec(tuple(arm_lo), tuple(arm_hi), "outlet", "right"),
              PortSpec((h, E), (-h, E), "outlet", "up")]
     # lattice origin on the diagonal keeps the cross symmetric about y = x
-    return build_domain(walls, ports, dx, n_layers, name, lattice_origin=(-h, -h))
+    return build_domain(walls, ports, dx, n_layers, name, lattice_origin=(-h, -h), support_dx=support_dx)
 
 
 def _as_curve(c, what: str) -> WallCurve:
@@ -130,7 +133,8 @@ def _as_ports(segs, kind: str) -> list[PortSpec]:
 
 
 def from_polylines(lower, upper, inlets, outlets, dx: float = 2.5e-5, n_layers: int = 4,
-                   name: str = "from_polylines", obstacles=(), lattice_origin=None) -> FlowDomain:
+                   name: str = "from_polylines", obstacles=(), lattice_origin=None,
+                   support_dx: float = SUPPORT_RADIUS) -> FlowDomain:
     """A user channel from two wall curves and port segments.
 
     lower, upper: WallCurve, an (M, 2) array or a file path (see load_wall_curves)
@@ -142,4 +146,4 @@ def from_polylines(lower, upper, inlets, outlets, dx: float = 2.5e-5, n_layers: 
     up = _as_curve(upper, "upper wall")
     ports = _as_ports(inlets, "inlet") + _as_ports(outlets, "outlet")
     return build_domain([lo, up], ports, dx, n_layers, name, obstacles=obstacles,
-                        lattice_origin=lattice_origin)
+                        lattice_origin=lattice_origin, support_dx=support_dx)

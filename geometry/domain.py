@@ -108,6 +108,7 @@ class FlowDomain:
         as segments boundary_a -> boundary_b
     boundary_part: (K,) int: wall index >= 0, or -(port index + 1)
     n_layers: dummy / port layers
+    support_dx: kernel support radius [in dx] the coverage check fills (3.3)
     """
 
     dx: float
@@ -120,6 +121,7 @@ class FlowDomain:
     boundary_b: np.ndarray = field(repr=False, default=None)
     boundary_part: np.ndarray = field(repr=False, default=None)
     n_layers: int = 4
+    support_dx: float = SUPPORT_RADIUS
 
     @property
     def inlets(self) -> list:
@@ -154,7 +156,8 @@ class FlowDomain:
 
 # --------------------------------------------------------------------- build
 def build_domain(walls, ports, dx: float, n_layers: int = 4, name: str = "domain",
-                 obstacles=(), lattice_origin=None, check: bool = True) -> FlowDomain:
+                 obstacles=(), lattice_origin=None, check: bool = True,
+                 support_dx: float = SUPPORT_RADIUS) -> FlowDomain:
     """Assemble a FlowDomain.
 
     walls: open WallCurve objects which, with the port segments, form one
@@ -163,6 +166,7 @@ def build_domain(walls, ports, dx: float, n_layers: int = 4, name: str = "domain
     obstacles: closed WallCurve objects inside the fluid (fluid outside them).
     lattice_origin: (2,) the fluid lattice is origin + (i+1/2, j+1/2) dx;
         default: the first boundary vertex.
+    support_dx: kernel support radius [in dx] that check() requires the layers to fill.
     """
     dx = float(dx)
     n_layers = int(n_layers)
@@ -216,7 +220,7 @@ def build_domain(walls, ports, dx: float, n_layers: int = 4, name: str = "domain
     fluid = _fill_fluid(seg_a, seg_b, seg_part, dx, origin)
     wall_ps = _wall_particles(ext_curves, seg_a, seg_b, ports_out, dx, n_layers)
     dom = FlowDomain(dx, fluid, wall_ps, ext_curves, ports_out, name,
-                     seg_a, seg_b, seg_part, n_layers)
+                     seg_a, seg_b, seg_part, n_layers, float(support_dx))
     if check:
         dom.check()
     return dom
@@ -487,41 +491,37 @@ def support_stencil(radius_dx: float = SUPPORT_RADIUS) -> np.ndarray:
     return off[(r2 > 0) & (r2 <= radius_dx ** 2 * (1 + 1e-12))]
 
 
-def coverage_holes(dom: FlowDomain, radius_dx: float = SUPPORT_RADIUS):
-    """Probe the kernel support behind the walls for holes in the dummy layers.
+def coverage_holes(dom: FlowDomain, radius_dx: float | None = None):
+    """Probe the kernel support behind the walls and ports for holes.
 
-    For every fluid particle within one support radius of a wall line, the
-    fluid lattice continued into its support gives probe sites; those
-    outside the fluid region and within the dummy band (distance to the wall
-    lines in [dx/2, (n_layers - 1/2) dx], or inside an entry/exit box up to
-    the last port layer) should each have a wall or port particle nearby.  Sites inside
-    the fluid left empty by the lattice next to an oblique wall are skipped.
+    For every fluid particle within one support radius (radius_dx, default
+    dom.support_dx, in dx) of a wall line, the fluid lattice continued into
+    its support gives probe sites.  Every site outside the fluid region and
+    at least dx/2 from the wall lines should have a wall or port particle
+    nearby: behind a wall that takes n_layers deep enough for the support,
+    beside and beyond a port the wall extensions and the entry/exit layers.
+    Sites nearer than dx/2 to a wall line are not probed (the first layer
+    sits at dx/2, and the tip of a sharp solid wedge has no room for
+    dummies), nor are sites inside the fluid left empty by the lattice next
+    to an oblique wall (the staircase).
     Returns (probe points (P, 2), distance to the nearest wall/port particle (P,),
     index into dom.fluid of the particle whose support it is (P,)).
     """
     dx = dom.dx
-    R = radius_dx * dx
+    R = (dom.support_dx if radius_dx is None else radius_dx) * dx
     a = np.vstack([c.segments()[0] for c in dom.wall_curves])
     b = np.vstack([c.segments()[1] for c in dom.wall_curves])
     d, _, _ = nearest_segment(dom.fluid.points, a, b, R)
     near = np.nonzero(np.isfinite(d))[0]
-    stencil = dx * support_stencil(radius_dx)
+    stencil = dx * support_stencil(R / dx)
     sites = (dom.fluid.points[near][:, None, :] + stencil[None]).reshape(-1, 2)
     owner = np.repeat(near, len(stencil))
     sites, idx = np.unique(np.round(sites / (1e-6 * dx)).astype(np.int64), axis=0, return_index=True)
     sites, owner = sites * (1e-6 * dx), owner[idx]
-    band = (dom.n_layers - 0.5) * dx * (1 + CHECK_RTOL)
-    dw, _, _ = nearest_segment(sites, a, b, band)
-    # sites nearer than dx/2 to a wall line are not probed: the first layer
-    # sits at dx/2, and a sharp solid wedge has no room for dummies at its tip
-    in_band = np.isfinite(dw) & (dw >= 0.5 * dx * (1 - CHECK_RTOL))
-    off_wall = ~np.isfinite(dw) | (dw >= 0.5 * dx * (1 - CHECK_RTOL))
-    in_box = np.zeros(len(sites), bool)
-    for p in dom.ports:
-        s_, d_ = p.local_coords(sites)
-        dd = d_ if p.kind == "outlet" else -d_
-        in_box |= (s_ > 0) & (s_ < p.width) & (dd > 0) & (dd <= band)
-    probe = (in_band | (in_box & off_wall)) & ~points_in_polygon(sites, dom.boundary_a, dom.boundary_b)
+    clear = 0.5 * dx * (1 - CHECK_RTOL)
+    dw, _, _ = nearest_segment(sites, a, b, clear)
+    off_wall = ~np.isfinite(dw) | (dw >= clear)
+    probe = off_wall & ~points_in_polygon(sites, dom.boundary_a, dom.boundary_b)
     sites, owner = sites[probe], owner[probe]
     others = np.vstack([dom.walls.points, dom.port_layers.points])
     dist, _ = cKDTree(others).query(sites)
@@ -534,7 +534,12 @@ def check_coverage(dom: FlowDomain) -> None:
     bad = dist > HOLE_RADIUS * dom.dx
     if bad.any():
         k = int(np.argmax(np.where(bad, dist, -1)))
+        hint = ""
+        # layers reach (n_layers - 1/2 + HOLE_RADIUS) dx behind a wall; a fluid particle
+        # dx/2 inside needs (support - 1/2) dx
+        if dom.n_layers - 0.5 + HOLE_RADIUS < dom.support_dx - 0.5:
+            hint = f" (n_layers = {dom.n_layers} is too few for a support of {dom.support_dx:g} dx)"
         raise GeometryError(
             f"{dom.name}: hole in the wall layers behind the fluid particle at "
             f"{fmt_xy(dom.fluid.points[owner[k]])}: no wall or port particle within "
-            f"{HOLE_RADIUS:g} dx of {fmt_xy(sites[k])}")
+            f"{HOLE_RADIUS:g} dx of {fmt_xy(sites[k])}{hint}")

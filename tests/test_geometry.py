@@ -479,3 +479,12 @@ def test_open_boundary_and_closed_channel_wall():
     ring = WallCurve.from_points([[0, 0], [1e-3, 0], [1e-3, 1e-3]], closed=True, name="ring")
     with pytest.raises(GeometryError, match="ring: a closed wall curve cannot bound a channel"):
         g.build_domain([ring], [], 1e-4)
+
+
+def test_too_few_layers_for_the_support():
+    with pytest.raises(GeometryError, match=r"hole in the wall layers .*\(n_layers = 2 is too few for a support "
+                                            r"of 3\.3 dx"):
+        g.parallel_plates(dx=1e-4, n_layers=2)
+    d = g.parallel_plates(dx=1e-4, n_layers=2, support_dx=2.0)      # a 2 dx kernel needs only 2 layers
+    assert d.support_dx == 2.0 and set(np.unique(d.walls.layer)) == {0, 1}
+    g.parallel_plates(dx=1e-4, n_layers=3)                           # 3 layers cover 3.3 dx
