@@ -488,3 +488,20 @@ def test_too_few_layers_for_the_support():
     d = g.parallel_plates(dx=1e-4, n_layers=2, support_dx=2.0)      # a 2 dx kernel needs only 2 layers
     assert d.support_dx == 2.0 and set(np.unique(d.walls.layer)) == {0, 1}
     g.parallel_plates(dx=1e-4, n_layers=3)                           # 3 layers cover 3.3 dx
+
+
+@pytest.mark.parametrize("name", ["plates", "asym45"])
+def test_particle_set_shapes_and_dtypes(cases, name):
+    d = cases[name]
+    for ps in [d.fluid, d.walls] + [p.layers for p in d.ports]:
+        n = len(ps)
+        assert ps.points.shape == (n, 2) and ps.points.dtype == np.float64
+        assert ps.normals.shape == (n, 2) and ps.layer.shape == ps.volume.shape == ps.group.shape == (n,)
+        assert np.issubdtype(ps.layer.dtype, np.integer) and np.issubdtype(ps.group.dtype, np.integer)
+        assert np.allclose(ps.volume, d.dx ** 2)
+    assert np.allclose(np.linalg.norm(d.walls.normals, axis=1), 1.0)
+    assert set(np.unique(d.walls.group)) == set(range(len(d.wall_curves)))
+    assert set(np.unique(d.walls.layer)) == set(range(d.n_layers))
+    for k, p in enumerate(d.ports):
+        assert np.all(p.layers.group == k) and np.allclose(p.layers.normals, p.direction)
+    assert not d.fluid.layer.any() and not d.fluid.group.any()
