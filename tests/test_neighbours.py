@@ -210,3 +210,53 @@ def test_image_point():
     np.testing.assert_array_equal(needed[:, 1], (xs - qr < -2.0).astype(int))
     np.testing.assert_array_equal(needed[:, 2], (xs + qr >= -2.0 + L).astype(int))
     assert needed[:, 1].sum() == 2 and needed[:, 2].sum() == 3  # both branches exercised (6.5 + 1.5 >= 8)
+
+
+# ---------------------------------------------------------------------- Verlet lists
+def verlet_lists(points, kind, support, skin, period, capacity=96):
+    """warpsph.kernels.neighbour_list (the solver's lists) on a NeighbourGrid: decoded into
+    per-particle sets of (j, image)."""
+    from warpsph.kernels import neighbour_list
+
+    periodic = period > 0
+    config = passes.KernelConfig(precision="fp64", periodic=periodic)
+    k = passes.build(config)
+    n = len(points)
+    x = wp.array(points, dtype=k.types.vec3, device="cpu")
+    kind_wp = wp.array(np.asarray(kind, dtype=np.int32), dtype=wp.int32, device="cpu")
+    grid = NeighbourGrid(k.types.scalar, support + skin, points.min(axis=0), points.max(axis=0), 2, "cpu")
+    grid.build(x)
+    nbr = wp.full((n, capacity), -1, dtype=wp.int32, device="cpu")
+    counts = wp.zeros(n, dtype=wp.int32, device="cpu")
+    count_max = wp.zeros(1, dtype=wp.int32, device="cpu")
+    wp.launch(neighbour_list.build(config), n, device="cpu",
+              inputs=[grid.id, x, kind_wp, _params("fp64", support, skin, period), 0, 0, nbr, counts, count_max])
+    nbr, counts = nbr.numpy(), counts.numpy()
+    return [nbr[i, : counts[i]] for i in range(n)], int(count_max.numpy()[0])
+
+
+@pytest.mark.parametrize("period", [0.0, 24 * DX])
+def test_verlet_lists(period):
+    """Each list holds exactly the active particles within support + skin (minimum image),
+    each once, encoded j*4 + image with the image whose query point is the close one."""
+    pts = random_points(300, 24 * DX, 12 * DX, seed=21)
+    kind = np.zeros(300, dtype=np.int32)
+    kind[::10] = 4  # INACTIVE: never listed, empty lists
+    lists, most = verlet_lists(pts, kind, SUPPORT, SKIN, period)
+    expected = brute_neighbours(pts, SUPPORT + SKIN, period)
+    L = period
+    for i in range(300):
+        enc = lists[i]
+        if kind[i] == 4:
+            assert len(enc) == 0
+            continue
+        j, image = enc // 4, enc % 4
+        assert len(set(j.tolist())) == len(j), f"particle {i}: listed twice"
+        assert set(j.tolist()) == {m for m in expected[i] if kind[m] != 4}, i
+        shift = np.select([image == 1, image == 2], [L, -L], 0.0)
+        d = pts[i, 0] + shift - pts[j, 0]
+        r = np.hypot(d, pts[i, 1] - pts[j, 1])
+        assert np.all(r < SUPPORT + SKIN), i  # the stored image is the one that is close
+    assert most == max(len(e) for e in lists)
+    if period:
+        assert sum(np.count_nonzero(e % 4 != 0) for e in lists) > 0  # images used
