@@ -72,7 +72,8 @@ def fluid_bounds(sim, guard: GuardSettings) -> tuple[np.ndarray, np.ndarray]:
 def _causes(sim) -> str:
     p = sim.params
     dt = sim.solver.last_dt
-    return (f"dt = {dt:.3e} s (viscous limit {p.viscous_dt_limit:.3e} s, acoustic {p.acoustic_dt_limit:.3e} s), "
+    dt_text = f"{dt:.3e} s" if math.isfinite(dt) else "(no step yet)"
+    return (f"dt = {dt_text} (viscous limit {p.viscous_dt_limit:.3e} s, acoustic {p.acoustic_dt_limit:.3e} s), "
             f"c0 = {p.sound_speed:.3e} m/s, dx = {p.numerics.dx:.3e} m")
 
 
@@ -401,10 +402,8 @@ class Run:
             self.writers["xdmf"] = w
 
     def _write_frame(self) -> None:
-        frame = self.sim.frame()
-        for w in self.writers.values():
-            w.write_frame(frame)
-        self.frames_written += 1
+        # the profile probe first: it sets the wall dummies' velocities from the current fluid
+        # (the step recomputes them before use), so the frame shows walls consistent with it
         case = self.sim.case
         if case.probe_y is not None and len(self.profiles) < 10000:
             y, u = self.sim.profile()
@@ -412,6 +411,10 @@ class Run:
             if case.exact is not None:
                 prof["u_exact"] = np.asarray(case.exact(y, self.sim.time), dtype=np.float64).tolist()
             self.profiles.append(prof)
+        frame = self.sim.frame()
+        for w in self.writers.values():
+            w.write_frame(frame)
+        self.frames_written += 1
 
     def _close_writers(self) -> None:
         for w in self.writers.values():

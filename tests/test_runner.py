@@ -1,0 +1,349 @@
+"""warpsph.runner and ``warpsph run``: outputs, summary, checkpoints, resume, Ctrl-C, guard, progress."""
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pxr = pytest.importorskip("pxr")
+from pxr import Usd, UsdGeom  # noqa: E402
+
+from warpsph import config, runner  # noqa: E402
+from warpsph.errors import InstabilityError, ParameterError  # noqa: E402
+from warpsph.io.checkpoint import load_checkpoint  # noqa: E402
+from warpsph.io.usd import read_point_cache  # noqa: E402
+from warpsph.kinds import FLUID, WALL  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+INTERVAL = 0.02
+SKIN = 2.0e-6
+
+
+def case_text(end_time, checkpoint_every=0, formats='["usd"]', usda="false", n_across=8):
+    return textwrap.dedent(f"""
+        [case]
+        builder = "poiseuille"
+        n_across = {n_across}
+        [run]
+        end_time = {end_time}
+        threads = 1
+        [output]
+        interval = {INTERVAL}
+        format = {formats}
+        usda = {usda}
+        checkpoint_every = {checkpoint_every}
+        [numerics]
+        neighbour_skin = {SKIN}  # [m]: small, so the grid is rebuilt every few frames
+        """)
+
+
+def make_run(out, end_time, **kw):
+    text_kw = {k: kw.pop(k) for k in ("checkpoint_every", "formats", "usda") if k in kw}
+    cfg = config.loads_case(case_text(end_time, **text_kw), "test.toml")
+    return runner.Run.from_config(cfg, out, progress=kw.pop("progress", "none"), **kw)
+
+
+def test_outputs_usd_paraview_and_summary(tmp_path):
+    run = make_run(tmp_path, 0.1, formats='["usd", "xdmf"]', usda="true")
+    summary = run.run()
+    sim = run.sim
+    n_frames = 6  # t = 0, 0.02, ..., 0.1
+    path = tmp_path / "particles.usda"
+    stage = Usd.Stage.Open(str(path))
+    assert stage.GetStartTimeCode() == 0 and stage.GetEndTimeCode() == n_frames - 1
+    assert stage.GetTimeCodesPerSecond() == pytest.approx(1.0 / INTERVAL)
+    assert UsdGeom.GetStageMetersPerUnit(stage) == 1.0
+    data = read_point_cache(path)
+    assert list(data["time_codes"]) == list(range(n_frames))
+    np.testing.assert_allclose(data["time"], INTERVAL * np.arange(n_frames), rtol=1e-12, atol=1e-15)
+    assert data["time"][-1] == sim.time
+    # the last frame is the final state, as float32
+    kind = sim.state.kind.numpy()
+    last = data["frames"][-1]
+    for k, name in ((FLUID, "fluid"), (WALL, "wall")):
+        mask = kind == k
+        np.testing.assert_array_equal(last[name]["position"], sim.state.x.numpy()[mask].astype(np.float32))
+        np.testing.assert_array_equal(last[name]["velocity"], sim.state.v.numpy()[mask].astype(np.float32))
+        rho = (1000.0 + sim.state.drho.numpy()[mask].astype(np.float64)).astype(np.float32)
+        np.testing.assert_allclose(last[name]["density"], rho, rtol=1e-7)
+    assert data["params"]["case"] == "poiseuille" and data["params"]["numerics"]["dx"] == pytest.approx(1.25e-4)
+    # the first frame is the initial state: fluid at rest
+    assert np.all(data["frames"][0]["fluid"]["speed"] == 0)
+    # ParaView series with the same frames
+    from warpsph.io.paraview import read_pvd
+
+    series = read_pvd(tmp_path / "particles.pvd")
+    assert [t for t, _ in series] == list(data["time"])
+    assert len(series[-1][1].points) == int(np.count_nonzero(kind != 4))
+    # summary.json
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk == summary
+    assert summary["status"] == "finished" and summary["case"] == "poiseuille"
+    assert summary["steps"] == sim.steps > 0 and summary["frames"] == n_frames
+    assert summary["particles"]["fluid"] == 8 * sim.case.info["n_along"] == sim.fluid_count() and summary["particles"]["total"] == sim.n_particles
+    assert summary["parameters"]["fluid"]["viscosity"] == pytest.approx(1e-3)
+    assert summary["dt"]["min"] > 0 and summary["dt"]["max"] >= summary["dt"]["mean"] >= summary["dt"]["min"]
+    assert summary["wall_time_s"] > 0 and summary["time"] == pytest.approx(0.1)
+    mon = summary["monitored"]
+    assert 0 < mon["max_speed"] < 2.5e-5 and 0 <= mon["max_density_deviation"] < 0.01
+    assert 0 < mon["final_profile_l2_rel_error"] < 0.1
+    assert summary["case_document"]["case"]["n_across"] == 8
+    assert set(summary["outputs"]) == {"usd", "xdmf"}
+
+
+def straight(tmp_path, end_time):
+    run = make_run(tmp_path / "straight", end_time)
+    run.run()
+    return run
+
+
+def assert_same_state(a, b):
+    sa, sb = a.sim.state.to_arrays(), b.sim.state.to_arrays()
+    for name in sa:
+        assert np.array_equal(sa[name], sb[name]), name
+    assert a.sim.time == b.sim.time and a.sim.steps == b.sim.steps
+    assert np.array_equal(a.sim.solver.x_at_build.numpy(), b.sim.solver.x_at_build.numpy())
+
+
+def test_resume_is_bit_for_bit(tmp_path):
+    end = 0.32  # end / 2 is a frame time: the first half's last step lands where the straight run's does
+    ref = straight(tmp_path, end)
+    assert ref.sim.solver.grid.builds >= 4  # rebuilds happen inside both halves
+    # first half with checkpoints every 37 steps (the last one lands between grid builds),
+    # then a final checkpoint at t = end / 2
+    half = make_run(tmp_path / "split", end / 2, checkpoint_every=37)
+    half.run()
+    _, meta = load_checkpoint(tmp_path / "split" / runner.CHECKPOINT_NAME)
+    assert meta["solver"]["step"] == half.sim.steps and meta["run"]["next_frame"] == 9
+    assert 0 < meta["solver"]["steps_since_build"]  # resumed between two grid builds
+    assert half.sim.solver.grid.builds >= 2
+    resumed = runner.Run.resume(tmp_path / "split", end_time=end, progress="none")
+    assert resumed.sim is not half.sim
+    resumed.run()
+    assert_same_state(ref, resumed)
+    data = read_point_cache(tmp_path / "split" / "particles.usdc")
+    np.testing.assert_allclose(data["time"], INTERVAL * np.arange(17), rtol=1e-12, atol=1e-15)
+    ref_data = read_point_cache(tmp_path / "straight" / "particles.usdc")
+    for fa, fb in zip(ref_data["frames"], data["frames"]):
+        assert np.array_equal(fa["fluid"]["position"], fb["fluid"]["position"])
+    summary = json.loads((tmp_path / "split" / "summary.json").read_text())
+    assert summary["resumed_from"]["step"] == half.sim.steps and summary["steps"] == ref.sim.steps
+
+
+def test_killed_run_keeps_usd_and_checkpoint_and_resumes(tmp_path):
+    out = tmp_path / "killed"
+    case = tmp_path / "case.toml"
+    case.write_text(case_text(5.0, checkpoint_every=25))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "warpsph.cli", "run", str(case), "--out", str(out), "--quiet"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT,
+    )
+    try:
+        deadline = time.time() + 60
+        ckpt = out / runner.CHECKPOINT_NAME
+        while time.time() < deadline:
+            if ckpt.exists() and proc.poll() is None:
+                _, meta = load_checkpoint(ckpt)
+                if meta["solver"]["step"] >= 75:
+                    break
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.05)
+        else:
+            pytest.fail("no checkpoint at step 75 within 60 s")
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    assert not (out / runner.SUMMARY_NAME).exists()
+    data = read_point_cache(out / "particles.usdc")  # readable, with the frames so far
+    n = len(data["time"])
+    assert n >= 2 and list(data["time_codes"]) == list(range(n))
+    np.testing.assert_allclose(data["time"], INTERVAL * np.arange(n), rtol=1e-12, atol=1e-15)
+    arrays, meta = load_checkpoint(out / runner.CHECKPOINT_NAME)
+    step, t_ckpt = meta["solver"]["step"], meta["solver"]["time"]
+    assert step % 25 == 0 and arrays["state.x"].shape[0] == arrays["solver.x_at_build"].shape[0]
+    # resume (through the CLI) a short way past the checkpoint; compare with a straight run
+    end = round(t_ckpt + 2 * INTERVAL, 10)
+    from warpsph.cli import main
+
+    assert main(["run", "--resume", str(out), "--end-time", str(end), "--quiet"]) == 0
+    summary = json.loads((out / runner.SUMMARY_NAME).read_text())
+    assert summary["status"] == "finished" and summary["resumed_from"]["step"] == step
+    ref = straight(tmp_path, end)
+    resumed_state = load_checkpoint(out / runner.CHECKPOINT_NAME)[0]
+    for name, value in ref.sim.state.to_arrays().items():
+        assert np.array_equal(value, resumed_state[f"state.{name}"]), name
+    data = read_point_cache(out / "particles.usdc")
+    ref_data = read_point_cache(tmp_path / "straight" / "particles.usdc")
+    assert np.array_equal(data["time"], ref_data["time"])  # frames after the checkpoint rewritten once
+    assert np.array_equal(data["frames"][-1]["fluid"]["position"], ref_data["frames"][-1]["fluid"]["position"])
+
+
+def test_ctrl_c_keeps_checkpoint_and_frames(tmp_path):
+    run = make_run(tmp_path, 1.0, checkpoint_every=20)
+    real_step = run.sim.step
+
+    def step(dt_max=None):
+        if run.sim.steps == 50:
+            raise KeyboardInterrupt
+        return real_step(dt_max)
+
+    run.sim.step = step
+    with pytest.raises(KeyboardInterrupt):
+        run.run()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and "step 50" in summary["message"]
+    _, meta = load_checkpoint(tmp_path / runner.CHECKPOINT_NAME)
+    assert meta["solver"]["step"] == 40
+    data = read_point_cache(tmp_path / "particles.usdc")
+    assert len(data["time"]) == summary["frames"] >= 2
+
+
+def sim_for_guard(tmp_path):
+    run = make_run(tmp_path, 0.1)
+    return run, run.sim
+
+
+def poke(sim, name, i, value):
+    a = getattr(sim.state, name)
+    host = a.numpy().copy()
+    host[i] = value
+    import warp as wp
+
+    wp.copy(a, wp.array(host, dtype=a.dtype, device=a.device))
+
+
+def test_guard_non_finite(tmp_path):
+    _, sim = sim_for_guard(tmp_path)
+    runner.check_state(sim, config.GuardSettings())  # a clean start passes
+    poke(sim, "v", 3, (np.nan, 0.0, 0.0))
+    with pytest.raises(InstabilityError, match=r"non-finite v at particle 3 \(kind 0, position \(.*\) m\) at t = 0 s, "
+                                               r"step 0 .*likely cause: the time step .*dt = .*c0 = .*dx = "):
+        runner.check_state(sim, config.GuardSettings())
+
+
+def test_guard_through_a_wall(tmp_path):
+    _, sim = sim_for_guard(tmp_path)
+    dx = sim.params.numerics.dx
+    poke(sim, "x", 5, (0.3e-3, -3 * dx, 0.0))
+    with pytest.raises(InstabilityError, match=r"fluid particle 5 left the domain through a wall: position "
+                                               r"\(0\.0003, -0\.000375\) m is below y = -6\.25e-05 m .*likely cause"):
+        runner.check_state(sim, config.GuardSettings())
+    # a looser tolerance (in dx beyond the initial fluid rows at y = dx/2) lets it stay
+    runner.check_state(sim, config.GuardSettings(wall_tolerance=3.6))
+
+
+def test_guard_density(tmp_path):
+    _, sim = sim_for_guard(tmp_path)
+    poke(sim, "drho", 7, 80.0)
+    with pytest.raises(InstabilityError, match=r"density of fluid particle 7 at \(.*\) m deviates 8\.0% from rho0 = 1000 "
+                                               r"kg/m\^3 .*limit 5\.0%.*likely cause: the sound speed is too low"):
+        runner.check_state(sim, config.GuardSettings())
+    runner.check_state(sim, config.GuardSettings(density_tolerance=0.1))
+
+
+def test_guard_stops_the_run_and_keeps_outputs(tmp_path):
+    run = make_run(tmp_path, 0.1, guard=config.GuardSettings(check_every=10))
+    sim = run.sim
+    real_step = sim.step
+
+    def step(dt_max=None):
+        dt = real_step(dt_max)
+        if sim.steps == 30:
+            poke(sim, "drho", 2, np.inf)
+        return dt
+
+    sim.step = step
+    with pytest.raises(InstabilityError, match="non-finite drho at particle 2 .* step 30"):
+        run.run()  # checked every 10 steps: caught right after step 30, before it spreads
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "unstable" and "particle 2" in summary["message"]
+    assert len(read_point_cache(tmp_path / "particles.usdc")["time"]) == summary["frames"] >= 1
+
+
+def test_progress_modes():
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    bar = Tty()
+    p = runner.Progress(1.0, "auto", bar)
+    assert p.mode == "bar"
+    p.update(0.5, 100, force=True)
+    p.close(1.0, 200)
+    text = bar.getvalue()
+    assert text.startswith("\r[") and "t = 0.5/1 s" in text and "step 100" in text and "steps/s" in text
+    assert "ETA" in text and "100%" in text and text.endswith("\n")
+    log = io.StringIO()
+    p = runner.Progress(1.0, "auto", log, log_every=0.0)
+    assert p.mode == "log"
+    p.update(0.25, 10)
+    p.update(0.5, 20)
+    lines = log.getvalue().splitlines()
+    assert len(lines) == 2 and lines[0].startswith("warpsph: t = 0.25/1 s  step 10") and "\r" not in log.getvalue()
+    quiet = io.StringIO()
+    p = runner.Progress(1.0, "none", quiet)
+    p.update(0.5, 10, force=True)
+    p.message("x")
+    p.close(1.0, 20)
+    assert quiet.getvalue() == ""
+
+
+def test_run_logs_when_not_a_tty(tmp_path):
+    stream = io.StringIO()
+    run = make_run(tmp_path, 0.04, progress="auto", stream=stream, log_every=0.0)
+    run.run()
+    lines = stream.getvalue().splitlines()
+    assert lines and all(line.startswith("warpsph: t = ") for line in lines)
+    assert lines[-1].startswith("warpsph: t = 0.04/0.04 s")
+
+
+def test_cli_list_run_and_errors(tmp_path, capsys):
+    from warpsph.cli import main
+
+    assert main(["run", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert "couette" in out and "poiseuille" in out
+    case = tmp_path / "case.toml"
+    case.write_text(case_text(0.04))
+    assert main(["run", str(case), "--out", str(tmp_path / "o"), "--format", "usd,xdmf", "--quiet",
+                 "--output-interval", "0.01", "--checkpoint-every", "10", "--plot"]) == 0
+    o = tmp_path / "o"
+    assert len(read_point_cache(o / "particles.usdc")["time"]) == 5
+    assert (o / "particles.pvd").exists() and (o / runner.CHECKPOINT_NAME).exists()
+    assert (o / "profiles.png").stat().st_size > 0 and (o / "velocity_field.png").stat().st_size > 0
+    assert capsys.readouterr().err == ""  # --quiet
+    # a built-in case by name
+    assert main(["run", "couette", "--out", str(tmp_path / "c"), "--end-time", "0.02", "--quiet",
+                 "--usda", "--threads", "1"]) == 0
+    assert json.loads((tmp_path / "c" / "summary.json").read_text())["case"] == "couette"
+    assert (tmp_path / "c" / "particles.usda").exists()
+    # errors: exit code 2 and a message naming what is wrong
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[case]\nbuilder = "poiseuille"\n[fluid]\nviscosity = -1\n[run]\nend_time = 1\n')
+    for argv, message in [
+        ([str(bad), "--out", str(tmp_path / "b")], "bad.toml: [fluid] viscosity must be positive, got -1"),
+        (["nope", "--out", str(tmp_path / "b")], "'nope' is neither a case file nor a built-in case"),
+        ([str(case), "--out", str(tmp_path / "b"), "--format", "usd,vtk"], "--format must list usd and/or xdmf"),
+        ([str(case), "--out", str(tmp_path / "b"), "--end-time", "-1"], "--end-time must be positive"),
+        ([str(case)], "--out DIR is required"),
+        (["--resume", str(tmp_path / "nothing")], "no checkpoint.npz there"),
+    ]:
+        assert main(["run", *argv]) == 2
+        assert message in capsys.readouterr().err
+
+
+def test_run_rejects_bad_settings(tmp_path):
+    cfg = config.loads_case(case_text(0.1), "t.toml")
+    with pytest.raises(ParameterError, match="end time must be positive"):
+        runner.Run.from_config(cfg, tmp_path, end_time=-1.0)
+    with pytest.raises(ParameterError, match="--format must name usd and/or xdmf"):
+        runner.Run.from_config(cfg, tmp_path, output=config.OutputSettings(formats=("vtk",)))
