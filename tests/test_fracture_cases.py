@@ -1,0 +1,167 @@
+"""Fracture cases (warpsph.cases.fracture) built from geometry domains, and coarse end-to-end runs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from geometry import GeometryError
+from warpsph.analysis import fracture_studies as fs
+from warpsph.cases import fracture as fc
+from warpsph.errors import ParameterError
+from warpsph.kinds import ENTRY, EXIT, FLUID, WALL
+
+N = 8  # particles across the aperture / branch width: coarse
+
+
+def build_all():
+    return {
+        "plates": fc.parallel_plates_case(gradient=1e-3, n_across=N, length=2e-3),
+        "va0": fc.varying_aperture_case(0.0, gradient=1e-3, n_across=N),
+        "va1": fc.varying_aperture_case(1e-4, gradient=1e-3, n_across=N),
+        "ortho": fc.orthogonal_intersection_case(1e-3, n_across=N),
+        "asym30": fc.asymmetric_intersection_case(30, 1e-3, n_across=N),
+        "asym45": fc.asymmetric_intersection_case(45, 1e-3, n_across=N),
+        "asym60": fc.asymmetric_intersection_case(60, 1e-3, n_across=N),
+        "poly": fc.polyline_case([[0, 0], [2e-3, 1e-4], [4e-3, 0]], [[0, 6e-4], [2e-3, 7e-4], [4e-3, 6e-4]],
+                                 [[[0, 0], [0, 6e-4]]], {"out": [[4e-3, 0], [4e-3, 6e-4]]}, dx=6e-4 / N,
+                                 inlet_velocity=1e-3),
+    }
+
+
+@pytest.fixture(scope="module")
+def cases():
+    return build_all()
+
+
+def test_kinds_volumes_velocities(cases):
+    for name, c in cases.items():
+        p = c.particles
+        dx = c.info["dx"]
+        assert set(np.unique(p.kind)) == {FLUID, WALL, ENTRY, EXIT}, name
+        assert p.count(FLUID) == c.info["n_fluid"] == len(c.domain.fluid)
+        assert p.count(WALL) == len(c.domain.walls)
+        assert p.count(ENTRY) == sum(len(q.layers) for q in c.domain.inlets)
+        assert p.count(EXIT) == sum(len(q.layers) for q in c.domain.outlets)
+        np.testing.assert_allclose(p.volume, dx * dx)
+        assert not p.wall_velocity[p.kind == WALL].any()
+        assert not p.velocity[(p.kind == FLUID) | (p.kind == EXIT)].any()
+        assert c.params.numerics.wall_layers == c.domain.n_layers == 4
+        assert c.params.numerics.dx == dx
+        assert c.params.fluid.density == 1000.0 and c.params.fluid.viscosity == pytest.approx(1e-3)
+        lo, hi = c.extent
+        assert (p.position[:, :2] >= lo[:2]).all() and (p.position[:, :2] <= hi[:2]).all()
+        assert c.capacity > len(p)
+        assert [q.name for q in c.open_boundaries.ports] == [q.name for q in c.domain.ports]
+        json.dumps(c.info)  # plain types
+
+
+def test_no_overlaps(cases):
+    for name, c in cases.items():
+        pos = c.particles.position[:, :2]
+        d = cKDTree(pos).query(pos, k=2)[0][:, 1]
+        assert d.min() >= 0.5 * c.info["dx"], name
+
+
+def test_entry_velocity_is_the_inlet_profile(cases):
+    c = cases["ortho"]
+    p = c.particles
+    for port in c.open_boundaries.ports:
+        s, t = port.coords(p.position)
+        sel = (p.kind == ENTRY) & (s < 0) & (s > -4.01 * c.info["dx"]) & (t > 0) & (t < port.width)
+        if port.kind != "inlet":
+            assert not sel.any()
+            continue
+        v = p.velocity[sel, :2]
+        assert np.allclose(v @ port.direction, 6e-3 * (t[sel] / port.width) * (1 - t[sel] / port.width), rtol=2e-3)
+        np.testing.assert_allclose(p.wall_velocity[sel], p.velocity[sel])
+        # the lattice mean of the sampled parabola is close to the prescribed mean
+        assert np.mean(v @ port.direction) == pytest.approx(1e-3, rel=0.05)
+
+
+def test_symmetric_intersection_is_symmetric(cases):
+    c = cases["ortho"]
+    p = c.particles
+    for k in (FLUID, WALL, ENTRY, EXIT):
+        a = p.position[p.kind == k, :2]
+        b = a[:, ::-1]
+        assert cKDTree(a).query(b)[0].max() < 1e-9 * 1e-3
+        va, vb = p.velocity[p.kind == k, :2], None
+        idx = cKDTree(a).query(b)[1]
+        vb = va[idx][:, ::-1]          # velocity of the mirror particle, mirrored
+        np.testing.assert_allclose(va, vb, atol=1e-12)
+
+
+def test_a0_equals_parallel_plates():
+    va = fc.varying_aperture_case(0.0, gradient=1e-3, n_across=N)
+    pp = fc.parallel_plates_case(gradient=1e-3, aperture=fc.VA_APERTURE, length=fc.VA_LENGTH, n_across=N)
+    for k in (FLUID, WALL, ENTRY, EXIT):
+        a = va.particles.position[va.particles.kind == k]
+        b = pp.particles.position[pp.particles.kind == k]
+        assert len(a) == len(b)
+        assert cKDTree(a).query(b)[0].max() < 1e-12
+    assert va.params == pp.params
+
+
+def test_bad_input_names_part_and_place(tmp_path):
+    with pytest.raises(ParameterError, match=r"aperture .* between upper wall and lower wall .*\(x, y\)"):
+        fc.polyline_case([[0, 0], [1e-3, 3e-4], [2e-3, 0]], [[0, 5e-4], [2e-3, 5e-4]], [[[0, 0], [0, 5e-4]]],
+                         [[[2e-3, 0], [2e-3, 5e-4]]], dx=6.25e-5, inlet_velocity=1e-3)   # 3.2 dx in the middle
+    with pytest.raises(ParameterError, match=r"inlet 'left'.*smaller than 4 dx.*\(x, y\)"):
+        fc.varying_aperture_case(3.5e-4, gradient=1e-3, n_across=N)      # 0.05 mm at the inlet
+    with pytest.raises(GeometryError, match=r"cross.*\(x, y\)"):
+        fc.polyline_case([[0, 0], [1e-3, 8e-4], [2e-3, 0]], [[0, 5e-4], [2e-3, 5e-4]], [[[0, 0], [0, 5e-4]]],
+                         [[[2e-3, 0], [2e-3, 5e-4]]], dx=6.25e-5, inlet_velocity=1e-3)
+    with pytest.raises(ParameterError, match=r"inlet .*does not touch.*\(x, y\)"):
+        fc.polyline_case([[0, 0], [2e-3, 0]], [[0, 5e-4], [2e-3, 5e-4]], [[[0, 0], [0, 4e-4]]],
+                         [[[2e-3, 0], [2e-3, 5e-4]]], dx=6.25e-5, inlet_velocity=1e-3)
+    empty = tmp_path / "empty.txt"
+    empty.write_text("")
+    with pytest.raises(ParameterError, match="empty.txt"):
+        fc.polyline_case(empty, [[0, 5e-4], [2e-3, 5e-4]], [[[0, 0], [0, 5e-4]]], [[[2e-3, 0], [2e-3, 5e-4]]],
+                         dx=6.25e-5, inlet_velocity=1e-3)
+    with pytest.raises(ParameterError, match="inlet_velocity"):
+        fc.orthogonal_intersection_case(inlet_velocity={"left": 1e-3}, n_across=N)
+    with pytest.raises(ParameterError, match="gradient"):
+        fc.varying_aperture_case(0.0, n_across=N)
+
+
+def test_polyline_files(tmp_path):
+    lo, up = tmp_path / "lower.txt", tmp_path / "upper.csv"
+    lo.write_text("# x y [mm]\n0 0\n2 0.1\n4 0\n")
+    up.write_text("x,y\n0,0.6\n2,0.7\n4,0.6\n")
+    c = fc.polyline_case(lo, up, [[[0, 0], [0, 0.6]]], [[[4, 0], [4, 0.6]]], dx=0.6e-3 / N, scale=1e-3,
+                         inlet_velocity=1e-3)
+    assert c.particles.position[:, 0].max() > 4e-3 and c.info["ports"][0]["width"] == pytest.approx(6e-4)
+
+
+def test_network_counterpart():
+    net = fs.network_for_intersection(0.5e-3, 1e-3, {"left": 1e-3, "down": 1e-3})
+    sol = net.solve()
+    shares = sol.outflow_shares()
+    assert shares["right"] == pytest.approx(0.5) and shares["up"] == pytest.approx(0.5)
+    assert sum(sol.boundary_flow.values()) == pytest.approx(0.0, abs=1e-15)
+
+
+# --------------------------------------------------------------------- end to end (coarse)
+def test_varying_aperture_runs_and_measures():
+    c = fc.varying_aperture_case(5e-5, gradient=2e-3, n_across=N)
+    r = fs.run_case(c, n_steps=300, samples=3, threads=1)
+    assert r["steps"] >= 300 and np.isfinite(r["flow_rate"])
+    assert r["flow_rate"] > 0                       # the gradient drives flow along +x
+    assert set(r["sections"]) == {s["name"] for s in c.info["sections"]}
+
+
+def test_intersections_run_end_to_end():
+    for c in (fc.orthogonal_intersection_case(2e-3, n_across=N), fc.asymmetric_intersection_case(45, 2e-3, n_across=N)):
+        r = fs.run_case(c, n_steps=300, samples=3, threads=1)
+        assert r["steps"] >= 300
+        assert all(np.isfinite(v) for v in r["sections"].values())
+        counts = r["counts"]
+        assert counts["fluid"] > 0.9 * c.info["n_fluid"]   # no leak through walls or ports
+        if c.info["alpha_deg"] == 0:
+            q = r["sections"]
+            assert q["right"] == pytest.approx(q["up"], rel=1e-3)   # symmetric to rounding

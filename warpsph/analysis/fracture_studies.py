@@ -1,0 +1,337 @@
+"""The paper's fracture studies (section 5): SPH flow rates, pressure gradients and outflow
+splits beside the cubic law and its fracture-network counterpart. See docs/fracture_studies.md.
+
+Commands (each writes ``DIR/<study>.json`` and ``DIR/<study>.csv``)::
+
+    python -m warpsph.analysis.fracture_studies varying-aperture --out DIR --dx 2.5e-5 \
+        --a 0 5e-5 1e-4 1.5e-4 --re 1 10 50 100 230
+    python -m warpsph.analysis.fracture_studies intersections --out DIR --dx 2.5e-5 \
+        --alpha 0 30 45 60 --re 1 10 50 100
+
+What is compared with what (no comparison holds by construction):
+
+* varying aperture, driven by the hydraulic gradient J (body force g J, open ends at p = 0):
+  the SPH flow rate q (integrated over 5 cross-sections) is the answer; its mean velocity
+  q / 0.75 mm is set beside the cubic law's g e^2 J / (12 nu) for the mean mechanical aperture
+  e = 0.75 mm, and the hydraulic aperture e_h = (12 mu q / (rho g J))^(1/3) beside the
+  mechanical one (and the local cubic law's (1/<e^-3>)^(-1/3)).
+* intersections, driven by prescribed equal inflows at 'left' and 'down' (outlets at p = 0):
+  the flow rates are given, so the comparison is on (i) the split between the outlets
+  'right' and 'up' (SPH cross-section integrals vs the network model), (ii) the pressure
+  gradient along each branch, as the hydraulic aperture it implies,
+  e_h = (12 mu q_branch / |dp/ds|)^(1/3), vs the branch width, and (iii) the inlet pressures
+  (the SPH fit extrapolated to the port vs the network's node pressure). The flow balance
+  (sum of outflows vs sum of inflows, both measured on cross-sections) must close within 1%.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import analytic
+
+STUDIES = ("varying-aperture", "intersections")
+
+
+# --------------------------------------------------------------------------- measuring
+def section_flow_rate(sim, section: dict, n: int | None = None) -> float:
+    """Flow rate per unit depth [m^2/s] through a straight cross-section: the midpoint rule over
+    n points of the SPH (Shepard) velocity's component along the section's normal."""
+    p0, p1, normal = (np.asarray(section[k], dtype=np.float64) for k in ("p0", "p1", "normal"))
+    length = float(np.linalg.norm(p1 - p0))
+    dx = sim.params.numerics.dx
+    n = n or max(8, 2 * round(length / dx))
+    s = (np.arange(n) + 0.5) / n
+    pts = p0 + s[:, None] * (p1 - p0)
+    u, w = sim.sample_velocity(pts)
+    un = u[:, :2] @ normal
+    un[w <= 0] = 0.0
+    return float(un.sum() * length / n)
+
+
+def pressure_fits(frame: dict, case) -> dict:
+    """Linear fits p = p0 + G s of the fluid pressure [Pa] along each branch.
+
+    Intersections: for each port, the fluid in the branch (lateral position inside the port
+    segment) between 20% and 80% of branch_length from the port; s [m] along the port's flow
+    direction from the port segment; returns {port: {"gradient": G [Pa/m], "p_port": p at s=0}}.
+    Channels: one fit {"channel": ...} over the middle 60% of the length along flow_axis (s = x).
+    """
+    fluid = frame["kind"] == 0
+    pos, p = frame["position"][fluid, :2], frame["pressure"][fluid]
+    out = {}
+    info = case.info
+    if "branch_length" in info:
+        bl = info["branch_length"]
+        for port in case.open_boundaries.ports:
+            s, t = port.coords(pos)
+            inward = s if port.kind == "inlet" else -s            # distance from the port into the domain
+            sel = (t > 0) & (t < port.width) & (inward > 0.2 * bl) & (inward < 0.8 * bl)
+            out[port.name] = _fit(s[sel], p[sel])
+    else:
+        axis = np.asarray(info["flow_axis"])
+        s = pos @ axis
+        lo, hi = s.min(), s.max()
+        sel = (s > lo + 0.2 * (hi - lo)) & (s < hi - 0.2 * (hi - lo))
+        out["channel"] = _fit(s[sel], p[sel])
+    return out
+
+
+def _fit(s, p) -> dict:
+    if len(s) < 3:
+        return {"gradient": float("nan"), "p_port": float("nan"), "n": int(len(s))}
+    g, c = np.polyfit(s, p, 1)
+    return {"gradient": float(g), "p_port": float(c), "n": int(len(s))}
+
+
+def run_case(case, t_end: float | None = None, n_steps: int | None = None, samples: int = 20,
+             steady_tol: float = 2e-3, average: int = 3, device: str = "cpu", threads: int | None = None,
+             log=None) -> dict:
+    """Run a fracture case and measure it.
+
+    Runs ``n_steps`` steps, or to ``t_end`` [s], in ``samples`` chunks; after each chunk the flow
+    rate through every section of ``case.info["sections"]`` is integrated and the pressure fitted
+    (:func:`pressure_fits`). With t_end, the run stops early once the mean section flow rate
+    changed by less than ``steady_tol`` (relative) over each of the last two chunks (after at
+    least a third of t_end). The result averages the last ``average`` samples.
+    """
+    from ..simulation import Simulation
+
+    if (t_end is None) == (n_steps is None):
+        raise ValueError("give t_end or n_steps (one of them)")
+    sim = Simulation(case, device=device, threads=threads)
+    sections = case.info["sections"]
+    history = []
+    wall = time.perf_counter()
+    steady = False
+    try:
+        for k in range(samples):
+            if n_steps is not None:
+                target = round(n_steps * (k + 1) / samples)
+                while sim.steps < target:
+                    sim.step()
+                sim.check_finite()
+            else:
+                sim.advance_to(t_end * (k + 1) / samples)
+            q = {s["name"]: section_flow_rate(sim, s) for s in sections}
+            fits = pressure_fits(sim.frame(), case)
+            history.append({"time": sim.time, "steps": sim.steps, "sections": q, "pressure": fits,
+                            "mass_crossed": sim.boundaries.mass_crossed_by_port() if sim.boundaries else {}})
+            if log:
+                log(f"  t = {sim.time:.4g} s, step {sim.steps}: q = "
+                    + ", ".join(f"{n} {v:.4e}" for n, v in q.items()))
+            if n_steps is None and len(history) >= 3 and sim.time > t_end / 3:
+                m = [abs(np.mean(list(h["sections"].values()))) for h in history[-3:]]
+                if m[-1] > 0 and max(abs(m[-1] - m[-2]), abs(m[-2] - m[-3])) < steady_tol * m[-1]:
+                    steady = True
+                    break
+        counts = sim.boundaries.counts() if sim.boundaries else {}
+    finally:
+        sim.close()
+    last = history[-average:]
+    q_sections = {n: float(np.mean([h["sections"][n] for h in last])) for n in history[-1]["sections"]}
+    fits = {}
+    for n in history[-1]["pressure"]:
+        fits[n] = {k: float(np.mean([h["pressure"][n][k] for h in last])) for k in ("gradient", "p_port")}
+    rates = {}
+    if len(history) >= 2 and history[-1]["mass_crossed"]:
+        h0, h1 = history[max(0, len(history) - 1 - average)], history[-1]
+        dt = h1["time"] - h0["time"]
+        rho0 = case.params.fluid.density
+        rates = {n: (h1["mass_crossed"][n] - h0["mass_crossed"][n]) / (rho0 * dt) for n in h1["mass_crossed"]}
+    return {
+        "time": sim.time, "steps": sim.steps, "wall_s": time.perf_counter() - wall, "steady": steady,
+        "sections": q_sections, "flow_rate": float(np.mean(list(q_sections.values()))),
+        "section_spread": float(np.ptp(list(q_sections.values())) / max(abs(np.mean(list(q_sections.values()))), 1e-300)),
+        "pressure": fits, "port_mass_rate": rates, "counts": counts,
+        "history": [{"time": h["time"], "steps": h["steps"], "sections": h["sections"]} for h in history],
+    }
+
+
+def default_end_time(case) -> float:
+    """Twice the start-up time of Poiseuille flow across the narrowest port (tol 1%)."""
+    e = min(p["width"] for p in case.info["ports"])
+    return 2.0 * analytic.steady_time("poiseuille", case.params.fluid.kinematic_viscosity, e, 1e-2)
+
+
+# --------------------------------------------------------------------------- network model
+def network_for_intersection(width, branch_length, inflows, rho=analytic.RHO_WATER, mu=analytic.MU_WATER,
+                             g=analytic.G):
+    """The cubic-law counterpart of an intersection: four branches of aperture ``width`` and
+    length from the centre to the port (width/2 + branch_length: the outlet of the rotated
+    branch is that far from the centre too), inflows [m^2/s] at the inlet ends, p = 0 at
+    'right' and 'up'. The model has no angle: it gives the same split for every alpha."""
+    length = 0.5 * width + branch_length
+    return analytic.intersection_network(width, length, inflows, rho=rho, mu=mu, g=g)
+
+
+# --------------------------------------------------------------------------- studies
+def _cases():
+    from ..cases import fracture
+    return fracture
+
+
+def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 50, 100, 230), dx=2.5e-5,
+                           t_end=None, n_steps=None, samples=20, device="cpu", threads=None, log=print,
+                           **case_kwargs) -> list[dict]:
+    """Mean velocity vs Re beside the cubic law for the eq. 17 fracture at each amplitude a.
+
+    For each target Re (of the cubic law at e = 0.75 mm: Re = v e / nu), the gradient
+    J = 12 nu v / (g e^2) drives the flow as a body force; SPH gives q. Rows: see the module doc.
+    """
+    fracture = _cases()
+    rows = []
+    e = fracture.VA_APERTURE
+    for a in a_values:
+        for re in reynolds:
+            nu = case_kwargs.get("kinematic_viscosity", analytic.MU_WATER / analytic.RHO_WATER)
+            rho = case_kwargs.get("density", analytic.RHO_WATER)
+            v_cl = re * nu / e
+            gradient = 12.0 * nu * v_cl / (analytic.G * e * e)
+            case = fracture.varying_aperture_case(a, gradient=gradient, dx=dx, **case_kwargs)
+            if log:
+                log(f"varying aperture a = {a:g} m, Re = {re:g}: J = {gradient:.4g}, "
+                    f"{len(case.particles)} particles")
+            r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
+                         n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
+            q = r["flow_rate"]
+            v = q / e
+            e_h = analytic.hydraulic_aperture(q, gradient, rho, rho * nu) if q > 0 else float("nan")
+            rows.append({
+                "a": a, "dx": dx, "re_target": re, "gradient": gradient,
+                "q_sph": q, "v_sph": v, "re_sph": analytic.reynolds_number(v, e, nu),
+                "v_cubic_law": v_cl, "v_ratio": v / v_cl,
+                "e_mechanical": case.info["mechanical_aperture"], "e_min": case.info["min_aperture"],
+                "e_local_cubic_law": case.info["local_cubic_law_aperture"],
+                "v_local_cubic_law": analytic.cubic_law_flow_rate(case.info["local_cubic_law_aperture"], gradient,
+                                                                  rho, rho * nu) / e,
+                "e_hydraulic": e_h, "e_h_over_e_mech": e_h / case.info["mechanical_aperture"],
+                "section_spread": r["section_spread"], "dp_dx_sph": r["pressure"]["channel"]["gradient"],
+                "steady": r["steady"], "time": r["time"], "steps": r["steps"], "wall_s": r["wall_s"],
+            })
+    return rows
+
+
+def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100), dx=2.5e-5, t_end=None,
+                       n_steps=None, samples=20, device="cpu", threads=None, log=print, **case_kwargs) -> list[dict]:
+    """Outflow per branch, its share and the branch hydraulic apertures for the orthogonal
+    (alpha = 0) and asymmetric intersections, beside the fracture-network model.
+
+    Re = v_in w / nu of each inlet (w = 0.5 mm by default); both inlets at v_in.
+    """
+    fracture = _cases()
+    rows = []
+    for alpha in alphas:
+        for re in reynolds:
+            width = case_kwargs.get("width", 0.5e-3)
+            nu = case_kwargs.get("kinematic_viscosity", analytic.MU_WATER / analytic.RHO_WATER)
+            rho = case_kwargs.get("density", analytic.RHO_WATER)
+            mu = rho * nu
+            v_in = re * nu / width
+            if alpha == 0:
+                case = fracture.orthogonal_intersection_case(v_in, dx=dx, **case_kwargs)
+            else:
+                case = fracture.asymmetric_intersection_case(alpha, v_in, dx=dx, **case_kwargs)
+            if log:
+                log(f"intersection alpha = {alpha:g}, Re = {re:g}: v_in = {v_in:.4g} m/s, "
+                    f"{len(case.particles)} particles")
+            r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
+                         n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
+            rows.append(intersection_row(case, r, alpha, re, v_in, rho, mu))
+    return rows
+
+
+def intersection_row(case, r, alpha, re, v_in, rho, mu) -> dict:
+    """One table row of the intersection study from a run_case result."""
+    width, bl = case.info["width"], case.info["branch_length"]
+    q = r["sections"]
+    q_in = q["left"] + q["down"]
+    q_out = q["right"] + q["up"]
+    q_prescribed = v_in * width
+    net = network_for_intersection(width, bl, {"left": q_prescribed, "down": q_prescribed}, rho, mu).solve()
+    shares_net = net.outflow_shares()
+    row = {
+        "alpha_deg": alpha, "dx": case.info["dx"], "re": re, "v_in": v_in, "q_in_prescribed": 2 * q_prescribed,
+        "q_in_sph": q_in, "q_out_sph": q_out, "balance": (q_out - q_in) / q_in,
+    }
+    for b in ("right", "up"):
+        row[f"v_{b}_sph"] = q[b] / width
+        row[f"share_{b}_sph"] = q[b] / q_out
+        row[f"share_{b}_network"] = shares_net[b]
+        row[f"v_{b}_network"] = net.branch_outflow(b) / width
+    for b in ("left", "down", "right", "up"):
+        grad = r["pressure"][b]["gradient"]
+        row[f"dpds_{b}_sph"] = grad
+        row[f"dpds_{b}_network"] = -12.0 * mu * abs(net.flow[b]) / width ** 3
+        row[f"e_h_{b}"] = (12.0 * mu * abs(q[b]) / abs(grad)) ** (1.0 / 3.0) if grad < 0 else float("nan")
+    for b in ("left", "down"):
+        row[f"p_{b}_sph"] = r["pressure"][b]["p_port"]
+        row[f"p_{b}_network"] = net.pressure[b]
+    row.update(steady=r["steady"], time=r["time"], steps=r["steps"], wall_s=r["wall_s"])
+    row["e_mechanical"] = width
+    return row
+
+
+# --------------------------------------------------------------------------- output
+def write_table(rows: list[dict], out_dir, name: str, meta: dict | None = None) -> tuple[Path, Path]:
+    """DIR/name.json ({"meta", "rows"}) and DIR/name.csv (one row per run)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    jpath, cpath = out / f"{name}.json", out / f"{name}.csv"
+    jpath.write_text(json.dumps({"meta": meta or {}, "rows": rows}, indent=1, default=_plain))
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    with cpath.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: _plain(r.get(k, "")) for k in keys})
+    return jpath, cpath
+
+
+def _plain(v):
+    if isinstance(v, (np.floating, np.integer, np.bool_)):
+        return v.item()
+    return v
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m warpsph.analysis.fracture_studies", description=__doc__.split("\n\n")[0])
+    ap.add_argument("study", choices=STUDIES)
+    ap.add_argument("--out", required=True, help="output folder (STUDY.json, STUDY.csv)")
+    ap.add_argument("--dx", type=float, default=2.5e-5, help="particle spacing [m] (paper: 2.5e-5)")
+    ap.add_argument("--re", type=float, nargs="+", help="Reynolds numbers")
+    ap.add_argument("--a", type=float, nargs="+", default=[0.0, 5e-5, 1e-4, 1.5e-4], help="amplitudes a [m]")
+    ap.add_argument("--alpha", type=float, nargs="+", default=[0.0, 30.0, 45.0, 60.0], help="angles [deg]")
+    ap.add_argument("--t-end", type=float, help="simulated time [s] (default: 2x the start-up time)")
+    ap.add_argument("--steps", type=int, help="run this many steps instead of to --t-end")
+    ap.add_argument("--samples", type=int, default=20)
+    ap.add_argument("--scheme", default="default")
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--threads", type=int)
+    args = ap.parse_args(argv)
+    common = dict(dx=args.dx, t_end=args.t_end, n_steps=args.steps, samples=args.samples, device=args.device,
+                  threads=args.threads, scheme=args.scheme)
+    t0 = time.perf_counter()
+    if args.study == "varying-aperture":
+        rows = varying_aperture_study(args.a, args.re or [1, 10, 50, 100, 230], **common)
+        name = "varying_aperture"
+    else:
+        rows = intersection_study(args.alpha, args.re or [1, 10, 50, 100], **common)
+        name = "intersections"
+    meta = {"study": args.study, "argv": sys.argv if argv is None else list(argv), "wall_s": time.perf_counter() - t0,
+            "dx": args.dx, "scheme": args.scheme, "device": args.device}
+    j, c = write_table(rows, args.out, name, meta)
+    print(f"wrote {j} and {c}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
