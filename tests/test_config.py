@@ -154,6 +154,8 @@ CASE = '[case]\nbuilder = "poiseuille"\n'
         # misplaced keys and the builder's own checks
         (CASE + "kinematic_viscosity = 1e-6\n" + RUN, r"case\.toml: \[case\] kinematic_viscosity belongs in \[fluid\]"),
         (CASE + "kernel = 'gaussian'\n" + RUN, r"case\.toml: \[case\] kernel belongs in \[numerics\]"),
+        (CASE + "scheme = 'paper'\n" + RUN, r"case\.toml: \[case\] scheme belongs in \[numerics\]"),
+        (CASE + "dx = 1e-4\n" + RUN, r"case\.toml: \[case\] dx is set by the case builder"),
         ('[case]\nbuilder = "channel"\n' + RUN, r"case\.toml: \[case\] builder 'channel' is not a known case \(known: couette, poiseuille"),
         (CASE + "n_across = 2\n" + RUN, r"case\.toml: \[case\] n_across must be an integer >= 4"),
         ('[case]\nbuilder = "couette"\nplate_velocity = -1.0\n' + RUN, r"case\.toml: \[case\] plate_velocity must be positive"),

@@ -80,6 +80,14 @@ def _register_builtin() -> None:
     # start-up channel flows: the paper's Fig. 2 times run to ~0.5 s for the 1 mm gap
     register_case("couette", channel.couette, 0.5)
     register_case("poiseuille", channel.poiseuille, 0.5)
+    from .cases import fracture
+
+    # fracture cases (section 5): ~2x the start-up time across the aperture / branch width
+    register_case("parallel_plates", fracture.parallel_plates_case, 1.0)
+    register_case("varying_aperture", fracture.varying_aperture_case, 0.5)
+    register_case("orthogonal_intersection", fracture.orthogonal_intersection_case, 0.25)
+    register_case("asymmetric_intersection", fracture.asymmetric_intersection_case, 0.25)
+    register_case("polyline_fracture", fracture.polyline_case, 0.25)
 
 
 _register_builtin()
@@ -409,6 +417,8 @@ def _check_case_kwargs(source: str, builder: str, case: dict, fluid: dict, numer
     named, var_kw = _builder_signature(builder)
     where = _where(source, "case")
     for key, value in case.items():
+        if key in _SCHEMA["numerics"]:
+            raise ParameterError(f"{where} {key} belongs in [numerics]")
         if key in _FLUID_ARGS and key in named:
             section_key = {"kinematic_viscosity": "viscosity (dynamic, mu = rho0 nu)"}.get(key, key)
             raise ParameterError(f"{where} {key} belongs in [fluid] (as {section_key})")
@@ -417,12 +427,11 @@ def _check_case_kwargs(source: str, builder: str, case: dict, fluid: dict, numer
             if default is not inspect.Parameter.empty and default is not None:
                 _check_like_default(where, key, value, default)
             continue
-        if key in _SCHEMA["numerics"] or key in ("dx", "dim"):
-            raise ParameterError(f"{where} {key} belongs in [numerics]" if key not in ("dx", "dim")
-                                 else f"{where} {key} is set by the case builder, not the file")
+        if key in ("dx", "dim"):
+            raise ParameterError(f"{where} {key} is set by the case builder, not the file")
         raise ParameterError(
             f"{where} unknown key {key!r} for builder {builder!r} "
-            f"(known: builder, {', '.join(n for n in named if n not in _FLUID_ARGS)})"
+            f"(known: builder, {', '.join(n for n in named if n not in _FLUID_ARGS and n not in _SCHEMA['numerics'])})"
         )
     for key, p in named.items():
         if p.default is inspect.Parameter.empty and key not in case and key not in _FLUID_ARGS:

@@ -610,8 +610,10 @@ class Run:
         from .io import plots
 
         written = []
-        if self.profiles:
-            picks = self.profiles
+        # t = 0 is left out: the analytic series is not converged there (a step in u)
+        later = [p for p in self.profiles if p["t"] > 0]
+        if later:
+            picks = later
             if len(picks) > 6:
                 idx = np.unique(np.linspace(0, len(picks) - 1, 6).round().astype(int))
                 picks = [picks[i] for i in idx]
