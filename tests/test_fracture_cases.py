@@ -126,7 +126,7 @@ def test_bad_input_names_part_and_place(tmp_path):
     with pytest.raises(ParameterError, match="inlet_velocity"):
         fc.orthogonal_intersection_case(inlet_velocity={"left": 1e-3}, n_across=N)
     with pytest.raises(ParameterError, match="gradient"):
-        fc.varying_aperture_case(0.0, n_across=N)
+        fc.varying_aperture_case(0.0, gradient=0.0, n_across=N)
 
 
 def test_polyline_files(tmp_path):

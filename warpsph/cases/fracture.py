@@ -233,7 +233,7 @@ def _channel_sections(x_positions, y_lower, y_upper):
 
 
 def parallel_plates_case(
-    gradient: float = 0.0,
+    gradient: float = 1.0e-3,
     inlet_velocity: float | None = None,
     aperture: float = 1.0e-3,
     length: float = 5.0e-3,
@@ -248,7 +248,8 @@ def parallel_plates_case(
 ) -> Case:
     """Parallel plates (section 4.2) from geometry.parallel_plates: walls y = 0 and y = aperture.
 
-    driving "body-force" (hydraulic gradient dh/dx) or "velocity" (inlet_velocity, mean [m/s]).
+    driving "body-force" (hydraulic gradient dh/dx; default 1e-3: cubic-law mean velocity 0.82 mm/s,
+    Re 0.8) or "velocity" (inlet_velocity, mean [m/s]).
     dx = aperture / n_across unless dx is given.
     """
     dx = _dx_from(dx, n_across, aperture)
@@ -277,7 +278,7 @@ def varying_aperture_walls(a: float):
 
 def varying_aperture_case(
     a: float = 0.0,
-    gradient: float = 0.0,
+    gradient: float = 3.0e-3,
     inlet_velocity: float | None = None,
     length: float = VA_LENGTH,
     n_across: int = 30,
@@ -293,6 +294,7 @@ def varying_aperture_case(
 
     dx = 0.75 mm / n_across unless dx is given (30 across: the paper's 0.025 mm).
     Mechanical aperture e(x) = 0.75 mm - 2 a cos(2000 pi x + 0.00025): mean 0.75 mm.
+    Default gradient 3e-3: the cubic law at e = 0.75 mm gives 1.4 mm/s, Re = 1.0.
     """
     if not (isinstance(a, (int, float)) and math.isfinite(a) and a >= 0):
         raise ParameterError(f"amplitude a must be >= 0 [m], got {a!r}")
