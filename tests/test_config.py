@@ -84,7 +84,7 @@ def test_builtin_config_and_overrides():
     assert cfg.run.end_time == 0.1 and cfg.output.formats == ("xdmf",) and cfg.output.usda is False
     assert config.builtin_config("couette").run.end_time == config.DEFAULT_END_TIMES["couette"]
     assert set(config.builtin_cases()) >= {"couette", "poiseuille"}
-    with pytest.raises(ParameterError, match=r"'nope' is neither a case file nor a built-in case \(built-in: couette"):
+    with pytest.raises(ParameterError, match=r"'nope' is neither a case file nor a built-in case \(built-in: .*couette, .*poiseuille"):
         config.builtin_config("nope")
 
 
@@ -156,7 +156,7 @@ CASE = '[case]\nbuilder = "poiseuille"\n'
         (CASE + "kernel = 'gaussian'\n" + RUN, r"case\.toml: \[case\] kernel belongs in \[numerics\]"),
         (CASE + "scheme = 'paper'\n" + RUN, r"case\.toml: \[case\] scheme belongs in \[numerics\]"),
         (CASE + "dx = 1e-4\n" + RUN, r"case\.toml: \[case\] dx is set by the case builder"),
-        ('[case]\nbuilder = "channel"\n' + RUN, r"case\.toml: \[case\] builder 'channel' is not a known case \(known: couette, poiseuille"),
+        ('[case]\nbuilder = "channel"\n' + RUN, r"case\.toml: \[case\] builder 'channel' is not a known case \(known: .*couette, .*poiseuille"),
         (CASE + "n_across = 2\n" + RUN, r"case\.toml: \[case\] n_across must be an integer >= 4"),
         ('[case]\nbuilder = "couette"\nplate_velocity = -1.0\n' + RUN, r"case\.toml: \[case\] plate_velocity must be positive"),
         # syntax

@@ -347,3 +347,27 @@ def test_run_rejects_bad_settings(tmp_path):
         runner.Run.from_config(cfg, tmp_path, end_time=-1.0)
     with pytest.raises(ParameterError, match="--format must name usd and/or xdmf"):
         runner.Run.from_config(cfg, tmp_path, output=config.OutputSettings(formats=("vtk",)))
+
+
+def test_resume_with_open_boundaries_is_bit_for_bit(tmp_path):
+    """The open-boundary runtime (free-slot stack, counters, history) is checkpointed too."""
+    open_channel = pytest.importorskip("warpsph.cases.open_channel")
+    config.register_case("test_poiseuille_open", open_channel.poiseuille_open)
+    try:
+        def text(end, every):
+            return (f'[case]\nbuilder = "test_poiseuille_open"\nn_across = 8\nbody_force = 2e-2\n'
+                    f'[run]\nend_time = {end}\nthreads = 1\n[output]\ninterval = 0.01\ncheckpoint_every = {every}\n')
+
+        ref = runner.Run.from_config(config.loads_case(text(0.2, 0), "o.toml"), tmp_path / "a", progress="none")
+        ref.run()
+        half = runner.Run.from_config(config.loads_case(text(0.1, 33), "o.toml"), tmp_path / "b", progress="none")
+        half.run()
+        assert half.sim.boundaries.created > 0  # particles entered before the checkpoint
+        resumed = runner.Run.resume(tmp_path / "b", end_time=0.2, progress="none")
+        assert resumed.sim.boundaries.created == half.sim.boundaries.created
+        resumed.run()
+        assert_same_state(ref, resumed)
+        assert resumed.sim.boundaries.created == ref.sim.boundaries.created > half.sim.boundaries.created
+        assert np.array_equal(resumed.sim.boundaries.free_list.numpy(), ref.sim.boundaries.free_list.numpy())
+    finally:
+        config.CASE_BUILDERS.pop("test_poiseuille_open", None)

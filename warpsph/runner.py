@@ -17,7 +17,8 @@ to land on it) and at the end time. A checkpoint holds everything the next step 
 State arrays (with the predictor's saved values), the Model arrays, the solver's positions
 at the last grid build (``x_at_build``), its rebuild flag and motion maxima since the build,
 time, step, the next frame index and the case document; on resume the grid is rebuilt from
-``x_at_build`` (and the solver's neighbour lists with it), which reproduces what the
+``x_at_build`` (and the solver's neighbour lists with it); the open-boundary runtime's
+arrays and counters are saved too. This reproduces what the
 uninterrupted run is using, so resuming gives the same arrays bit for bit (same device and
 precision). A finished run with checkpoints also checkpoints its end state, so
 ``Run.resume(dir, end_time=later)`` extends it.
@@ -208,7 +209,56 @@ def checkpoint_arrays(sim) -> dict:
     arrays["model.wall_velocity"] = sim.model.wall_velocity.numpy().copy()
     arrays["solver.x_at_build"] = sim.solver.x_at_build.numpy().copy()
     arrays["solver.reductions"] = sim.solver.reductions.numpy().copy()
+    for rname, obj in _runtimes(sim).items():
+        r_arrays, _ = _runtime_state(obj)
+        arrays.update({f"{rname}.{k}": v for k, v in r_arrays.items()})
     return arrays
+
+
+def _runtimes(sim) -> dict:
+    """Objects attached to the simulation that carry state between steps (the open-boundary
+    runtime): name -> object. Each either has ``checkpoint_state() -> (arrays, meta)`` and
+    ``restore_state(arrays, meta)``, or is saved generically (its Warp arrays and its
+    int/float/bool/list-of-numbers attributes)."""
+    out = {}
+    boundaries = getattr(sim, "boundaries", None)
+    if boundaries is not None:
+        out["boundaries"] = boundaries
+    return out
+
+
+def _runtime_state(obj) -> tuple[dict, dict]:
+    if hasattr(obj, "checkpoint_state"):
+        return obj.checkpoint_state()
+    arrays, meta = {}, {}
+    for name, value in vars(obj).items():
+        if isinstance(value, wp.array):
+            arrays[name] = value.numpy().copy()
+        elif isinstance(value, (bool, int, float)) and not isinstance(value, np.generic):
+            meta[name] = value
+        elif isinstance(value, list) and all(
+            isinstance(v, (int, float)) or (isinstance(v, tuple) and all(isinstance(c, (int, float)) for c in v))
+            for v in value
+        ):
+            meta[name] = [list(v) if isinstance(v, tuple) else v for v in value]
+    return arrays, meta
+
+
+def _restore_runtime(obj, arrays: dict, meta: dict) -> None:
+    if hasattr(obj, "restore_state"):
+        obj.restore_state(arrays, meta)
+        return
+    for name, value in arrays.items():
+        target = getattr(obj, name)
+        if value.shape[: target.ndim] != tuple(target.shape):  # vector dtypes add a numpy axis
+            raise ParameterError(f"checkpoint: {type(obj).__name__}.{name} has shape {value.shape}, "
+                                 f"this case's has {tuple(target.shape)}")
+        wp.copy(target, wp.array(value, dtype=target.dtype, device=target.device))
+    for name, value in meta.items():
+        current = getattr(obj, name, None)
+        if isinstance(current, list):
+            value = [tuple(v) if isinstance(v, list) else v for v in value]
+        setattr(obj, name, value)
 
 
 def solver_meta(sim) -> dict:
@@ -225,6 +275,7 @@ def solver_meta(sim) -> dict:
         "precision": sim.params.numerics.precision,
         "capacity": sim.model.capacity,
         "device": str(sim.device),
+        "runtimes": {rname: _runtime_state(obj)[1] for rname, obj in _runtimes(sim).items()},
     }
 
 
@@ -242,6 +293,13 @@ def restore(sim, arrays: dict, meta: dict) -> None:
 
     put(sim.model.mass, arrays["model.mass"])
     put(sim.model.wall_velocity, arrays["model.wall_velocity"])
+    runtimes = _runtimes(sim)
+    saved = meta.get("runtimes", {})
+    if set(runtimes) != set(saved):
+        raise ParameterError(f"checkpoint has runtime state for {sorted(saved)}, this case has {sorted(runtimes)}")
+    for rname, obj in runtimes.items():
+        prefix = f"{rname}."
+        _restore_runtime(obj, {k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)}, saved[rname])
     if meta["rebuild_needed"]:
         sv._rebuild_needed = True
     else:
