@@ -43,8 +43,8 @@ STUDIES = ("varying-aperture", "intersections")
 
 # --------------------------------------------------------------------------- measuring
 def section_flow_rate(sim, section: dict, n: int | None = None) -> float:
-    """Flow rate per unit depth [m^2/s] through a straight cross-section: the midpoint rule over
-    n points of the SPH (Shepard) velocity's component along the section's normal."""
+    """Flow rate per unit depth [m^2/s] through a straight cross-section from the SPH (Shepard)
+    interpolated velocity: the midpoint rule over n points of its component along the normal."""
     p0, p1, normal = (np.asarray(section[k], dtype=np.float64) for k in ("p0", "p1", "normal"))
     length = float(np.linalg.norm(p1 - p0))
     dx = sim.params.numerics.dx
@@ -55,6 +55,23 @@ def section_flow_rate(sim, section: dict, n: int | None = None) -> float:
     un = u[:, :2] @ normal
     un[w <= 0] = 0.0
     return float(un.sum() * length / n)
+
+
+def slab_flow_rate(frame: dict, volume: np.ndarray, section: dict, half_thickness: float) -> float:
+    """Flow rate per unit depth [m^2/s] through a cross-section from the particles themselves:
+    sum of V_j u_j . n over the FLUID particles in the slab |s| < half_thickness around the
+    section (lateral position within it, widened by section["margin"] [m]), divided by the slab thickness (the slab's mean of
+    the section flow rate; no kernel smoothing, so no wall-dummy velocities enter)."""
+    p0, p1, normal = (np.asarray(section[k], dtype=np.float64) for k in ("p0", "p1", "normal"))
+    length = float(np.linalg.norm(p1 - p0))
+    tangent = (p1 - p0) / length
+    fluid = frame["kind"] == 0
+    rel = frame["position"][fluid, :2] - p0
+    s, t = rel @ normal, rel @ tangent
+    m = float(section.get("margin", 0.0))     # lateral allowance where the walls bulge within the slab
+    sel = (np.abs(s) < half_thickness) & (t > -m) & (t < length + m)
+    un = frame["velocity"][fluid, :2][sel] @ normal
+    return float(np.sum(volume[fluid][sel] * un) / (2.0 * half_thickness))
 
 
 def pressure_fits(frame: dict, case) -> dict:
@@ -93,15 +110,19 @@ def _fit(s, p) -> dict:
 
 
 def run_case(case, t_end: float | None = None, n_steps: int | None = None, samples: int = 20,
-             steady_tol: float = 2e-3, average: int = 3, device: str = "cpu", threads: int | None = None,
+             steady_tol: float = 5e-3, average: int | None = None,
+             slab_half_thickness: float = 2.0, device: str = "cpu", threads: int | None = None,
              log=None) -> dict:
     """Run a fracture case and measure it.
 
     Runs ``n_steps`` steps, or to ``t_end`` [s], in ``samples`` chunks; after each chunk the flow
-    rate through every section of ``case.info["sections"]`` is integrated and the pressure fitted
-    (:func:`pressure_fits`). With t_end, the run stops early once the mean section flow rate
+    rate through every section of ``case.info["sections"]`` is measured (:func:`slab_flow_rate`,
+    slabs 2 slab_half_thickness dx thick; also :func:`section_flow_rate`, reported as
+    ``sections_interpolated``) and the pressure fitted (:func:`pressure_fits`); ``port_mass_rate``
+    is the mass that crossed each port over the second half of the samples / (rho0 time). With t_end, the run stops early once the mean section flow rate
     changed by less than ``steady_tol`` (relative) over each of the last two chunks (after at
-    least a third of t_end). The result averages the last ``average`` samples.
+    least a third of t_end). The result averages the last ``average`` samples (default: a
+    quarter of them, at least 3).
     """
     from ..simulation import Simulation
 
@@ -109,6 +130,7 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
         raise ValueError("give t_end or n_steps (one of them)")
     sim = Simulation(case, device=device, threads=threads)
     sections = case.info["sections"]
+    slab = slab_half_thickness * case.params.numerics.dx
     history = []
     wall = time.perf_counter()
     steady = False
@@ -121,9 +143,13 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
                 sim.check_finite()
             else:
                 sim.advance_to(t_end * (k + 1) / samples)
-            q = {s["name"]: section_flow_rate(sim, s) for s in sections}
-            fits = pressure_fits(sim.frame(), case)
-            history.append({"time": sim.time, "steps": sim.steps, "sections": q, "pressure": fits,
+            frame = sim.frame()
+            volume = sim.model.mass.numpy().astype(np.float64) / frame["density"]
+            q = {s["name"]: slab_flow_rate(frame, volume, s, slab) for s in sections}
+            q_interp = {s["name"]: section_flow_rate(sim, s) for s in sections}
+            fits = pressure_fits(frame, case)
+            history.append({"time": sim.time, "steps": sim.steps, "sections": q, "interpolated": q_interp,
+                            "pressure": fits,
                             "mass_crossed": sim.boundaries.mass_crossed_by_port() if sim.boundaries else {}})
             if log:
                 log(f"  t = {sim.time:.4g} s, step {sim.steps}: q = "
@@ -136,20 +162,22 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
         counts = sim.boundaries.counts() if sim.boundaries else {}
     finally:
         sim.close()
+    average = max(3, samples // 4) if average is None else int(average)
     last = history[-average:]
     q_sections = {n: float(np.mean([h["sections"][n] for h in last])) for n in history[-1]["sections"]}
+    q_interp = {n: float(np.mean([h["interpolated"][n] for h in last])) for n in history[-1]["sections"]}
     fits = {}
     for n in history[-1]["pressure"]:
         fits[n] = {k: float(np.mean([h["pressure"][n][k] for h in last])) for k in ("gradient", "p_port")}
     rates = {}
     if len(history) >= 2 and history[-1]["mass_crossed"]:
-        h0, h1 = history[max(0, len(history) - 1 - average)], history[-1]
+        h0, h1 = history[len(history) // 2], history[-1]        # the second half of the run
         dt = h1["time"] - h0["time"]
         rho0 = case.params.fluid.density
         rates = {n: (h1["mass_crossed"][n] - h0["mass_crossed"][n]) / (rho0 * dt) for n in h1["mass_crossed"]}
     return {
         "time": sim.time, "steps": sim.steps, "wall_s": time.perf_counter() - wall, "steady": steady,
-        "sections": q_sections, "flow_rate": float(np.mean(list(q_sections.values()))),
+        "sections": q_sections, "sections_interpolated": q_interp, "flow_rate": float(np.mean(list(q_sections.values()))),
         "section_spread": float(np.ptp(list(q_sections.values())) / max(abs(np.mean(list(q_sections.values()))), 1e-300)),
         "pressure": fits, "port_mass_rate": rates, "counts": counts,
         "history": [{"time": h["time"], "steps": h["steps"], "sections": h["sections"]} for h in history],
@@ -262,6 +290,11 @@ def intersection_row(case, r, alpha, re, v_in, rho, mu) -> dict:
         "alpha_deg": alpha, "dx": case.info["dx"], "re": re, "v_in": v_in, "q_in_prescribed": 2 * q_prescribed,
         "q_in_sph": q_in, "q_out_sph": q_out, "balance": (q_out - q_in) / q_in,
     }
+    pm = r.get("port_mass_rate") or {}
+    if pm:
+        pin, pout = pm["left"] + pm["down"], pm["right"] + pm["up"]
+        row.update(q_in_ports=pin, q_out_ports=pout, balance_ports=(pout - pin) / pin if pin else float("nan"),
+                   share_right_ports=pm["right"] / pout if pout else float("nan"))
     for b in ("right", "up"):
         row[f"v_{b}_sph"] = q[b] / width
         row[f"share_{b}_sph"] = q[b] / q_out

@@ -42,7 +42,7 @@ from ..boundaries import InletProfile, OpenBoundaries, OpenPort, check_driving
 from ..builder import ParticleArrays
 from ..errors import ParameterError
 from ..kinds import ENTRY, EXIT, FLUID, WALL
-from ..params import FlowScales, FluidParams, NumericsParams, resolve
+from ..params import FlowScales, FluidParams, NumericsParams, morris_sound_speed, resolve
 from .base import Case
 
 DRIVINGS = ("body-force", "velocity")
@@ -120,14 +120,22 @@ def case_from_domain(
     g: float = analytic.G,
     velocity_scale: float | None = None,
     length_scale: float | None = None,
+    pressure_scale: float | None = None,
     sections=(),
     info: dict | None = None,
 ) -> Case:
     """A warpsph Case from a checked ``geometry.FlowDomain`` (see the module docstring).
 
-    sections: [(name, p0, p1, normal)] straight cross-sections [m] the studies integrate the
-    flow rate over (normal: the positive flow direction). velocity_scale / length_scale: the
+    sections: [(name, p0, p1, normal[, margin])] straight cross-sections [m] the studies integrate
+    the flow rate over (normal: the positive flow direction; margin: lateral allowance [m] for
+    walls that bulge out within the measuring slab). velocity_scale / length_scale: the
     FlowScales (default: 1.5 x the largest mean port velocity expected, the narrowest port).
+    pressure_scale [Pa]: the largest pressure difference expected (default: rho g J times the
+    domain's extent along flow_axis for "body-force"; the cubic law's 12 mu q_in L / e_min^3 with
+    L the largest inlet-to-outlet distance for "velocity"). The sound speed is raised above
+    Morris et al.'s criteria where needed so that this difference stays a density variation of
+    ``density_variation`` (K delta >= pressure_scale): a viscous fracture flow needs a pressure
+    drop far above rho V^2, and with c0 from V alone the fluid compresses by tens of per cent.
     """
     if driving not in DRIVINGS:
         raise ParameterError(f"driving must be one of {', '.join(DRIVINGS)}; got {driving!r}")
@@ -164,7 +172,14 @@ def case_from_domain(
     check_driving(body_force, open_ports)
     if velocity_scale is None:
         velocity_scale = 1.5 * v_expected
+    if pressure_scale is None:
+        pressure_scale = _pressure_scale(domain, driving, density * force, axis, nu * density,
+                                         q_in if driving == "velocity" else 0.0, e_min)
     scales = FlowScales(velocity=float(velocity_scale), length=float(e_min), body_force=float(force))
+    c0_morris = morris_sound_speed(scales, nu, numerics.density_variation)
+    c0_pressure = math.sqrt(pressure_scale / (density * numerics.density_variation))
+    if c0_pressure > c0_morris:
+        fluid = FluidParams(density=float(density), viscosity=nu * float(density), sound_speed=c0_pressure)
     params = resolve(fluid, numerics, scales, body_force=body_force)
     spec = OpenBoundaries(open_ports, dx, n_layers)
 
@@ -203,14 +218,16 @@ def case_from_domain(
         })
     full_info = {
         "case": name, "domain": domain.name, "dx": dx, "wall_layers": n_layers, "open_layers": n_layers,
-        "driving": driving, "gradient": gradient if driving == "body-force" else None,
+        "driving": driving, "pressure_scale": pressure_scale, "sound_speed": params.sound_speed,
+        "sound_speed_morris": c0_morris, "gradient": gradient if driving == "body-force" else None,
         "flow_axis": axis.tolist(), "density": density, "kinematic_viscosity": nu, "g": g,
         "profile": profile if driving == "velocity" else None,
         "n_fluid": len(domain.fluid), "n_wall": len(domain.walls),
         "n_entry": int(np.count_nonzero(kinds == ENTRY)), "n_exit": int(np.count_nonzero(kinds == EXIT)),
         "ports": ports_info,
         "sections": [{"name": s[0], "p0": list(map(float, s[1])), "p1": list(map(float, s[2])),
-                      "normal": list(map(float, s[3]))} for s in sections],
+                      "normal": list(map(float, s[3])), "margin": float(s[4]) if len(s) > 4 else 0.0}
+                     for s in sections],
     }
     full_info.update(info or {})
     case = Case(name=name, particles=particles, params=params, extent=extent, info=full_info)
@@ -218,6 +235,15 @@ def case_from_domain(
     case.capacity = len(position) + spec.extra_capacity()
     case.domain = domain
     return case
+
+
+def _pressure_scale(domain, driving, force_density, axis, mu, q_in, e_min) -> float:
+    lo, hi = domain.bounds
+    if driving == "body-force":
+        corners = np.array([[lo[0], lo[1]], [lo[0], hi[1]], [hi[0], lo[1]], [hi[0], hi[1]]])
+        return float(force_density * np.ptp(corners @ axis))
+    dist = max(float(np.linalg.norm(i.centre - o.centre)) for i in domain.inlets for o in domain.outlets)
+    return 12.0 * mu * q_in * dist / e_min ** 3
 
 
 def _dx_from(dx, n_across, width):
@@ -228,8 +254,8 @@ def _dx_from(dx, n_across, width):
     return width / n_across
 
 
-def _channel_sections(x_positions, y_lower, y_upper):
-    return [(f"x={x:.4g}", (x, float(y_lower(x))), (x, float(y_upper(x))), (1.0, 0.0)) for x in x_positions]
+def _channel_sections(x_positions, y_lower, y_upper, margin=0.0):
+    return [(f"x={x:.4g}", (x, float(y_lower(x))), (x, float(y_upper(x))), (1.0, 0.0), margin) for x in x_positions]
 
 
 def parallel_plates_case(
@@ -307,7 +333,8 @@ def varying_aperture_case(
     e = upper(x) - lower(x)
     case = case_from_domain(dom, numerics, f"varying-aperture(a={a:g})", driving, inlet_velocity, gradient,
                             profile=profile, density=density, kinematic_viscosity=kinematic_viscosity,
-                            length_scale=float(e.min()), sections=_channel_sections(xs, lower, upper),
+                            length_scale=float(e.min()),
+                            sections=_channel_sections(xs, lower, upper, margin=2.0 * a + 2.0 * dx),
                             info={"a": a, "length": length, "mechanical_aperture": float(e.mean()),
                                   "min_aperture": float(e.min()), "max_aperture": float(e.max()),
                                   # the local cubic law's effective aperture (1 / mean(1/e^3))^(1/3)
