@@ -198,6 +198,9 @@ class OpenBoundaries:
     dx: layer spacing [m]; n_layers: layers per port (ceil(support/dx) so a particle next
     to a port has a full support); sample_depth: how far inside the domain the neighbouring
     fluid is sampled for from-fluid layers [m] (None: dx).
+    wall_density: "fluid" (default): every wall dummy takes the Shepard-averaged density of
+    its non-wall neighbours before each evaluation (see ``set_port_wall_density``); "ports":
+    only the dummies alongside the layers do, the others integrate continuity (eq. 8).
     """
 
     ports: list
@@ -205,6 +208,7 @@ class OpenBoundaries:
     n_layers: int
     sample_depth: float | None = None
     table_size: int = TABLE_SIZE
+    wall_density: str = "fluid"
     runtime: object = field(default=None, repr=False)
 
     def __post_init__(self):
@@ -216,6 +220,8 @@ class OpenBoundaries:
             raise ParameterError(f"port names must be unique, got {names}")
         if not any(p.kind == "outlet" for p in self.ports) or not any(p.kind == "inlet" for p in self.ports):
             raise ParameterError("open boundaries need at least one inlet and one outlet")
+        if self.wall_density not in ("fluid", "ports"):
+            raise ParameterError(f"wall_density must be 'fluid' or 'ports', got {self.wall_density!r}")
         if not (isinstance(self.n_layers, int) and self.n_layers >= 1):
             raise ParameterError(f"n_layers must be a positive integer, got {self.n_layers!r}")
 
@@ -369,7 +375,11 @@ class OpenBoundaryRuntime:
         self.launch_stage = solver.launcher.record(
             k.set_layer_state, capacity,
             lambda o, c: [solver.grid.id, s.x, s.kind, P, *port_args, self.velocity_mode, self.density_mode,
-                          self.drho_value, self.profile, n_tab, self.sample_depth, o, s.v, s.drho, s.pressure])
+                          self.drho_value, self.profile, n_tab, self.sample_depth, scalar(spec.dx), o, s.v, s.drho, s.pressure])
+        self.launch_walls = solver.launcher.record(
+            k.set_port_wall_density, capacity,
+            lambda o, c: [solver.grid.id, s.x, s.kind, P, *port_args, int(spec.wall_density == "fluid"), o,
+                          s.drho, s.pressure])
         self._device = device
         self._transition_inputs = [s.x, m.mass, *port_args, self.request_capacity, s.kind, self.free_list,
                                    self.counters, self.request_parent, self.request_port, self.mass_crossed]
@@ -381,8 +391,10 @@ class OpenBoundaryRuntime:
 
     # -- hooks ----------------------------------------------------------------------------
     def stage(self, solver) -> None:
-        """Before each rate evaluation: layer velocities and densities."""
+        """Before each rate evaluation: layer velocities and densities, then the density of
+        the wall dummies alongside the layers."""
         self.launch_stage()
+        self.launch_walls()
 
     def after_step(self, solver, dt: float) -> None:
         """After the corrector: transitions, creations, counter readback, rebuild request."""

@@ -11,8 +11,9 @@ Driving (``driving``):
 * "body-force": the hydraulic gradient as the body force g dh/dx; both layers take their
   velocity from the neighbouring fluid and hold the same pressure (0): no flow rate is
   prescribed, it comes out of the momentum balance (the cubic-law check is not circular).
-* "pressure": no body force; the entry layers hold p = rho g dh/dx (length + depth) and the
-  exit layers p = 0 (the layers' centres are length + depth apart), velocities from the fluid.
+* "pressure": no body force; the entry layers hold p = rho g dh/dx length and the exit layers
+  p = 0, velocities from the fluid (the drop acts across the fluid between the segments; the
+  SPH pressure jump at the layer interfaces makes this approximate: reported, not a target).
 * "velocity": the entry layers carry a prescribed profile (``inlet_profile``; default the
   cubic-law parabola) and the exit layers p = 0: flow-rate driving, as for fractures.
 """
@@ -164,8 +165,7 @@ def parallel_plate(gradient: float, n_across: int = 40, aperture: float = 1.0e-3
     if driving == "body-force":
         kw = dict(body_force=force, inlet_pressure=0.0, outlet_pressure=0.0)
     elif driving == "pressure":
-        n_layers = NumericsParams(dx=dx, **{k: v for k, v in kwargs.items() if k in ("h_factor", "kernel")}).wall_layers
-        dp = density * g * gradient * (length + n_layers * dx)
+        dp = density * g * gradient * length
         kw = dict(body_force=0.0, inlet_pressure=dp, outlet_pressure=0.0)
     else:
         profile = InletProfile.poiseuille(mean_velocity=v_mean) if inlet_profile is None else inlet_profile

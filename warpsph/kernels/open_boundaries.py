@@ -113,6 +113,7 @@ def build(config: passes.KernelConfig):
         profile: wp.array(dtype=scalar),
         table_size: int,
         sample_depth: scalar,
+        layer_dx: scalar,
         offset: int,
         v: wp.array(dtype=vec3),
         drho: wp.array(dtype=scalar),
@@ -145,36 +146,111 @@ def build(config: passes.KernelConfig):
             speed = (one - f) * profile[base + k0] + f * profile[base + k0 + 1]
             v[i] = speed * d_b
         if vmode == VELOCITY_FROM_FLUID or dmode == DENSITY_FROM_FLUID:
+            # The neighbouring fluid layer at the same lateral position: a weighted linear fit
+            # in the lateral coordinate of the FLUID particles near q (one sample depth inside
+            # the domain), weights exp(-(ds/dx)^2 - (dt/(dx/2))^2). Exact for a linear profile
+            # (also next to a wall, where it extrapolates from one side, and when the fluid rows
+            # have drifted sideways); a kernel (Shepard) average would be biased low by
+            # u'' <dt^2>/2 -- 2.5% at 10 across -- and one-sided next to walls.
             q = origin[b] + t * tangent[b] + (inward * sample_depth) * d_b
-            support2 = P.support * P.support
-            vsum = vec3()
-            vw = zero
-            dsum = zero
-            wsum = zero
+            tan_b = tangent[b]
+            inv_dx = one / layer_dx
+            s0 = zero
+            s1 = zero
+            s2 = zero
+            rv0 = vec3()
+            rv1 = vec3()
+            rd0 = zero
+            rd1 = zero
             for j in wp.hash_grid_query(grid, q, P.query_radius):
-                kj = kind[j]
-                if kj != FLUID and kj != WALL:
+                if kind[j] != FLUID:
                     continue
-                dq = q - x[j]
-                r2 = wp.dot(dq, dq)
-                if r2 >= support2:
+                dq = x[j] - q
+                ds = wp.dot(dq, d_b) * inv_dx
+                dt = wp.dot(dq, tan_b) * inv_dx
+                if ds * ds + dt * dt > scalar(9.0):
                     continue
-                w = W(wp.sqrt(r2), P.inv_h, P.kernel_norm)
-                # velocity: fluid and wall dummies (with the wall model's velocities, so the
-                # no-slip condition is part of the interpolant; a fluid-only average next to a
-                # wall is one-sided and reads the first row far too fast)
-                vsum += w * v[j]
-                vw += w
-                if kj == FLUID:
-                    dsum += w * drho[j]
-                    wsum += w
-            if vmode == VELOCITY_FROM_FLUID and wsum > zero:
-                v[i] = (wp.dot(vsum, d_b) / vw) * d_b
-            if dmode == DENSITY_FROM_FLUID and wsum > zero:
-                drho[i] = dsum / wsum
+                w = wp.exp(-ds * ds - scalar(4.0) * dt * dt)
+                s0 += w
+                s1 += w * dt
+                s2 += w * dt * dt
+                rv0 += w * v[j]
+                rv1 += (w * dt) * v[j]
+                rd0 += w * drho[j]
+                rd1 += w * dt * drho[j]
+            if s0 > scalar(1.0e-12):
+                det = s0 * s2 - s1 * s1
+                v_fit = rv0 / s0
+                d_fit = rd0 / s0
+                if det > scalar(1.0e-6) * s0 * s0:
+                    v_fit = (s2 * rv0 - s1 * rv1) / det
+                    d_fit = (s2 * rd0 - s1 * rd1) / det
+                if vmode == VELOCITY_FROM_FLUID:
+                    v[i] = wp.dot(v_fit, d_b) * d_b
+                if dmode == DENSITY_FROM_FLUID:
+                    drho[i] = d_fit
         if dmode == DENSITY_PRESCRIBED:
             drho[i] = drho_value[b]
         pressure[i] = pressure_of(drho[i], P.rho0, P.bulk_modulus)
+
+    @wp.kernel
+    def set_port_wall_density(
+        grid: wp.uint64,
+        x: wp.array(dtype=vec3),
+        kind: wp.array(dtype=wp.int32),
+        P: Params,
+        n_ports: int,
+        port_type: wp.array(dtype=wp.int32),
+        origin: wp.array(dtype=vec3),
+        direction: wp.array(dtype=vec3),
+        tangent: wp.array(dtype=vec3),
+        length: wp.array(dtype=scalar),
+        depth: wp.array(dtype=scalar),
+        all_walls: int,
+        offset: int,
+        drho: wp.array(dtype=scalar),
+        pressure: wp.array(dtype=scalar),
+    ):
+        """Density of wall dummies (all of them if ``all_walls``, else those alongside the
+        layers): the Shepard average over their fluid, entry and exit neighbours (reads
+        non-wall, writes wall) -- a zero-normal-gradient pressure, as Adami et al. (2012)
+        extrapolate it (their body-force term vanishes for walls parallel to the force).
+
+        Integrated by continuity, a dummy's density never relaxes: alongside the layers its sum
+        is one-sided (nothing lies beyond their end) and along a developing flow it picks up
+        du/dx, so the walls of an open channel drift by tens of percent and push on the fluid."""
+        i = wp.tid() + offset
+        if kind[i] != WALL:
+            return
+        found = all_walls
+        for b in range(n_ports):
+            s, t = port_coords(x[i], origin[b], direction[b], tangent[b])
+            if t < -P.support or t > length[b] + P.support:
+                continue
+            if port_type[b] == INLET:
+                if s < zero and s >= -depth[b] - P.support:
+                    found = 1
+            elif s >= zero and s < depth[b] + P.support:
+                found = 1
+        if found == 0:
+            return
+        support2 = P.support * P.support
+        dsum = zero
+        wsum = zero
+        for j in wp.hash_grid_query(grid, x[i], P.query_radius):
+            kj = kind[j]
+            if kj == WALL or kj == INACTIVE:
+                continue
+            dq = x[i] - x[j]
+            r2 = wp.dot(dq, dq)
+            if r2 >= support2:
+                continue
+            w = W(wp.sqrt(r2), P.inv_h, P.kernel_norm)
+            dsum += w * drho[j]
+            wsum += w
+        if wsum > zero:
+            drho[i] = dsum / wsum
+            pressure[i] = pressure_of(drho[i], P.rho0, P.bulk_modulus)
 
     @wp.kernel
     def transitions(
@@ -278,6 +354,7 @@ def build(config: passes.KernelConfig):
 
     return SimpleNamespace(
         set_layer_state=set_layer_state,
+        set_port_wall_density=set_port_wall_density,
         transitions=transitions,
         create_entries=create_entries,
         port_coords=port_coords,

@@ -1,0 +1,342 @@
+"""Validations with open entry/exit layers (section 4 of the paper) and the steady-state detector.
+
+* :func:`validate_open_channel`: start-up Couette / Poiseuille flow with entry and exit layers
+  instead of periodic ends (the paper's Fig. 2 set-up), against Morris et al.'s series at the
+  same times and with the same 1% L2 target as the periodic cases.
+* :func:`validate_parallel_plate`: the parallel-plate model of section 4.2; for each hydraulic
+  gradient the mean velocity across the aperture at x = length/2 at steady state against the
+  cubic law (eq. 16), the mass flux in and out, and the particle count over time.
+* :class:`SteadyStateDetector`: steady once a monitored value changes by less than ``rel_tol``
+  (relative) over ``window`` seconds.
+
+Mass flux through a port [kg/(m s), per unit depth]: sum_j m_j (v_j . d) / depth over the
+particles of the port's layers (entry particles of an inlet, exit particles of an outlet).
+Each column of a layer holds depth/dx particles moving at u, so this is exactly the rate at
+which mass crosses the segment (rho dx u per column), without the quantisation of counting
+crossings; it is averaged over the last steady window. The cumulative crossed mass (counted
+kind changes) is reported too.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+
+import numpy as np
+
+from . import analytic
+from .validation import relative_errors, sample_times, write_json_atomic
+
+#: the paper's gradients dh/dx (section 4.2; "seven sets", six listed, 0.005 completes them)
+PAPER_GRADIENTS = (0.0005, 0.001, 0.005, 0.01, 0.05, 0.1, 0.5)
+MEAN_VELOCITY_TARGET = 0.02
+MASS_BALANCE_TARGET = 0.01
+REYNOLDS_LIMIT = 10.0
+
+
+class SteadyStateDetector:
+    """Feed (t, value) samples; ``steady`` once |value(t) - value(t - window)| <= rel_tol |value(t)|
+    (the sample at or just before t - window), and t >= min_time. ``steady_time`` is the first
+    such t."""
+
+    def __init__(self, window: float, rel_tol: float = 1.0e-3, min_time: float = 0.0):
+        from ..errors import ParameterError
+
+        if not (window > 0 and math.isfinite(window)):
+            raise ParameterError(f"steady-state window must be positive, got {window!r}")
+        if not (rel_tol > 0 and math.isfinite(rel_tol)):
+            raise ParameterError(f"steady-state tolerance must be positive, got {rel_tol!r}")
+        self.window, self.rel_tol, self.min_time = float(window), float(rel_tol), float(min_time)
+        self.times: list[float] = []
+        self.values: list[float] = []
+        self.steady_time: float | None = None
+        self.last_change: float = math.inf
+
+    @property
+    def steady(self) -> bool:
+        return self.steady_time is not None
+
+    def update(self, t: float, value: float) -> bool:
+        self.times.append(float(t))
+        self.values.append(float(value))
+        if self.steady:
+            return True
+        target = t - self.window
+        if target < self.times[0] - 1e-15:
+            return False
+        k = int(np.searchsorted(self.times, target + 1e-15 * max(1.0, abs(target)), side="right")) - 1
+        ref = self.values[k]
+        scale = abs(value)
+        self.last_change = abs(value - ref) / scale if scale > 0 else math.inf
+        if t >= self.min_time and self.last_change <= self.rel_tol:
+            self.steady_time = float(t)
+        return self.steady
+
+
+def estimated_steady_time(aperture: float, nu: float, window: float, rel_tol: float) -> float:
+    """When the start-up mean velocity changes by less than rel_tol over window: the slowest mode
+    decays as (96/pi^4) exp(-pi^2 nu t / e^2) (Morris et al.'s series, averaged over the gap)."""
+    tau = aperture**2 / (math.pi**2 * nu)
+    amp = 96.0 / math.pi**4 * (1.0 - math.exp(-window / tau))
+    return max(window, tau * math.log(max(amp / rel_tol, 1.0)))
+
+
+def mean_velocity(sim, x: float, gap: float, n: int) -> float:
+    """Mean of u_x over n points (k + 1/2) gap / n across the aperture at x [m/s]."""
+    y = (np.arange(n) + 0.5) * gap / n
+    _, u = sim.profile(x, y)
+    return float(np.mean(u))
+
+
+def port_mass_fluxes(sim) -> dict[str, float]:
+    """Instantaneous mass flux through each port [kg/(m s)] from its layer particles."""
+    b = sim.boundaries
+    kind = sim.state.kind.numpy()
+    x = sim.state.x.numpy().astype(np.float64)
+    v = sim.state.v.numpy().astype(np.float64)
+    m = sim.model.mass.numpy().astype(np.float64)
+    out = {}
+    from ..kinds import ENTRY, EXIT
+
+    for port in b.spec.ports:
+        want = ENTRY if port.kind == "inlet" else EXIT
+        sel = kind == want
+        s, t = port.coords(x[sel])
+        depth = b.spec.depth(port)
+        inside = (t >= -1e-9) & (t <= port.width + 1e-9) & ((s < 0) if port.kind == "inlet" else (s >= 0)) \
+            & (np.abs(s) < depth * (1 + 1e-9))
+        flux = np.sum(m[sel][inside] * (v[sel][inside][:, :2] @ port.direction)) / depth
+        out[port.name] = float(flux)
+    return out
+
+
+def _counts(sim) -> dict:
+    c = sim.boundaries.counts()
+    c["time"] = sim.time
+    c["active"] = c["fluid"] + c["entry"] + c["exit"] + c["wall"]
+    return c
+
+
+# -- Couette / Poiseuille with open ends ---------------------------------------------------------
+def validate_open_channel(case_name: str, n_across: int = 40, scheme: str = "default", precision: str = "fp32",
+                          device: str = "cpu", end_time: float | None = None, threads: int | None = None,
+                          json_path=None, log=print, **case_kwargs) -> dict:
+    """``couette-open`` / ``poiseuille-open``: as :func:`~warpsph.analysis.validation.validate_channel`,
+    with open entry/exit layers; adds the particle counts and port mass fluxes at each profile."""
+    from .. import cases
+    from ..errors import ParameterError
+    from ..simulation import Simulation
+
+    builders = {"poiseuille-open": cases.poiseuille_open, "couette-open": cases.couette_open}
+    if case_name not in builders:
+        raise ParameterError(f"unknown validation case {case_name!r}; choose one of {sorted(builders)}")
+    if end_time is not None and not (isinstance(end_time, (int, float)) and end_time > 0 and math.isfinite(end_time)):
+        raise ParameterError(f"end time must be positive, got {end_time!r}")
+    result = {"case": case_name, "scheme": scheme, "precision": precision, "device": device, "particles": 0,
+              "steps": 0, "wall_time_s": 0.0, "particle_steps_per_s": 0.0, "dt": None, "profiles": [],
+              "particle_counts": [], "complete": False}
+
+    def save():
+        if json_path is not None:
+            write_json_atomic(json_path, result)
+
+    start = time.perf_counter()
+    sim = None
+    try:
+        case = builders[case_name](n_across=n_across, scheme=scheme, precision=precision, **case_kwargs)
+        result["n_across"] = n_across
+        result["parameters"] = case.params.as_dict()
+        result["info"] = case.info
+        schedule = sample_times(case_name.replace("-open", ""), case, end_time)
+        sim = Simulation(case, device=device, threads=threads)
+        result["particles"] = sim.n_particles
+        result["capacity"] = sim.model.capacity
+        result["particle_counts"].append(_counts(sim))
+        save()
+        compute_time = 0.0
+        for label, t_run, t_exact in schedule:
+            t0 = time.perf_counter()
+            sim.advance_to(t_run)
+            compute_time += time.perf_counter() - t0
+            y, u = sim.profile()
+            u_exact = case.exact(y, t_exact)
+            l2, linf = relative_errors(u, u_exact)
+            counts = _counts(sim)
+            result["particle_counts"].append(counts)
+            result["profiles"].append({"t": t_run, "label": label, "t_exact": None if math.isinf(t_exact) else t_exact,
+                                       "y": y.tolist(), "u_sph": u.tolist(), "u_exact": u_exact.tolist(),
+                                       "l2_rel_error": l2, "linf_rel_error": linf,
+                                       "mass_flux": port_mass_fluxes(sim),
+                                       "mass_crossed": sim.boundaries.mass_crossed_by_port()})
+            result.update(steps=sim.steps, dt=sim.solver.last_dt, wall_time_s=time.perf_counter() - start,
+                          compute_time_s=compute_time, created=sim.boundaries.created, removed=sim.boundaries.removed,
+                          particle_steps_per_s=sim.n_particles * sim.steps / max(compute_time, 1e-12))
+            if log:
+                log(f"  t = {t_run:<9.4g} ({label:>7})  L2 = {l2:8.4%}  Linf = {linf:8.4%}  steps = {sim.steps}  "
+                    f"active = {counts['active']} (created {sim.boundaries.created}, removed {sim.boundaries.removed})")
+            save()
+        result["complete"] = True
+        save()
+        return result
+    except BaseException as exc:
+        result["error"] = f"{type(exc).__name__}: {exc}"
+        result["wall_time_s"] = time.perf_counter() - start
+        if not isinstance(exc, (KeyboardInterrupt, ParameterError)):
+            result["traceback"] = traceback.format_exc(limit=5)
+        save()
+        raise
+    finally:
+        if sim is not None:
+            sim.close()
+
+
+# -- the parallel-plate model --------------------------------------------------------------------
+def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e-3, aperture: float = 1.0e-3,
+                       driving: str = "body-force", rel_tol: float = 1.0e-3, window: float | None = None,
+                       max_time: float | None = None, precision: str = "fp32", device: str = "cpu",
+                       threads: int | None = None, log=print, estimate_only: bool = False, **case_kwargs) -> dict:
+    """One gradient: run to steady state, then compare with eq. 16. Returns the run's dict."""
+    from ..cases.open_channel import parallel_plate
+    from ..simulation import Simulation
+
+    start = time.perf_counter()
+    case = parallel_plate(gradient, n_across=n_across, aperture=aperture, length=length, driving=driving,
+                          precision=precision, **case_kwargs)
+    info, params = case.info, case.params
+    nu = params.fluid.kinematic_viscosity
+    v_cubic = info["mean_velocity_cubic_law"]
+    tau = aperture**2 / (math.pi**2 * nu)
+    window = tau if window is None else float(window)
+    t_est = estimated_steady_time(aperture, nu, window, rel_tol)
+    max_time = 3.0 * t_est if max_time is None else float(max_time)
+    force = math.sqrt(sum(c * c for c in params.body_force)) or analytic.body_force_for_gradient(gradient)
+    dt_est = min(params.viscous_dt_limit, params.acoustic_dt_limit, params.force_dt_limit(force))
+    sim = Simulation(case, device=device, threads=threads)
+    run = {"gradient": gradient, "re": analytic.reynolds_number(v_cubic, aperture, nu),
+           "mean_velocity_sph": None, "mean_velocity_cubic_law": v_cubic, "rel_error": None,
+           "mass_flux_in": None, "mass_flux_out": None, "mass_flux_cubic_law": params.fluid.density * v_cubic * aperture,
+           "steady_time_s": None, "steps": 0, "wall_time_s": 0.0, "n_across": n_across, "dx": info["dx"],
+           "length": info["length"], "driving": driving, "particles": sim.n_particles, "capacity": sim.model.capacity,
+           "sound_speed": params.sound_speed, "dt": dt_est, "window_s": window, "rel_tol": rel_tol,
+           "max_time_s": max_time, "particle_counts": [], "mean_velocity_history": []}
+    try:
+        # measured rate: a few real steps (the first compiles nothing new: kernels are cached per config)
+        sim.step()
+        t0 = time.perf_counter()
+        n_probe = 10
+        for _ in range(n_probe):
+            sim.step()
+        rate = n_probe / max(time.perf_counter() - t0, 1e-9)
+        est_steps = int(math.ceil(t_est / dt_est))
+        run["estimate"] = {"steady_time_s": t_est, "steps": est_steps, "particle_steps": est_steps * sim.n_particles,
+                           "steps_per_s": rate, "seconds": est_steps / rate}
+        if log:
+            log(f"dh/dx = {gradient:g}: Re = {run['re']:.3g}, {sim.n_particles} particles, dt = {dt_est:.3e} s "
+                f"(c0 = {params.sound_speed:.3g} m/s); steady at ~{t_est:.3g} s: ~{est_steps} steps x "
+                f"{sim.n_particles} particles = {est_steps * sim.n_particles:.3g} particle-steps, "
+                f"~{est_steps / rate:.0f} s at the measured {rate * sim.n_particles:.3g} particle-steps/s "
+                f"(at most {max_time:.3g} s simulated)")
+        if estimate_only:
+            return run
+        detector = SteadyStateDetector(window, rel_tol, min_time=window)
+        interval = window / 20.0
+        probe_x = case.probe_x
+        fluxes = []
+        t_next = sim.time
+        while True:
+            t_next = min(t_next + interval, max_time)
+            sim.advance_to(t_next)
+            u_mean = mean_velocity(sim, probe_x, aperture, n_across)
+            f = port_mass_fluxes(sim)
+            fluxes.append((sim.time, f["inlet"], f["outlet"]))
+            counts = _counts(sim)
+            run["particle_counts"].append(counts)
+            run["mean_velocity_history"].append((sim.time, u_mean))
+            if detector.update(sim.time, u_mean) or sim.time >= max_time * (1 - 1e-12):
+                break
+        run["steady_time_s"] = detector.steady_time
+        run["steady"] = detector.steady
+        run["last_relative_change"] = detector.last_change
+        run["mean_velocity_sph"] = u_mean
+        run["rel_error"] = abs(u_mean - v_cubic) / v_cubic
+        t_end = sim.time
+        last = [f for f in fluxes if f[0] >= t_end - window - 1e-12]
+        run["mass_flux_in"] = float(np.mean([f[1] for f in last]))
+        run["mass_flux_out"] = float(np.mean([f[2] for f in last]))
+        run["mass_balance_rel"] = abs(run["mass_flux_in"] - run["mass_flux_out"]) / abs(run["mass_flux_in"])
+        run["mass_crossed"] = sim.boundaries.mass_crossed_by_port()
+        run["created"], run["removed"] = sim.boundaries.created, sim.boundaries.removed
+        run["steps"] = sim.steps
+        run["wall_time_s"] = time.perf_counter() - start
+        run["particle_steps_per_s"] = sim.n_particles * sim.steps / max(run["wall_time_s"], 1e-9)
+        if log:
+            log(f"  steady {'at ' + format(detector.steady_time, '.4g') + ' s' if detector.steady else 'NOT reached'}"
+                f" ({sim.steps} steps, {run['wall_time_s']:.1f} s): v_sph = {u_mean:.5g} m/s, cubic law "
+                f"{v_cubic:.5g} m/s, error {run['rel_error']:.3%}; mass flux in {run['mass_flux_in']:.5g}, "
+                f"out {run['mass_flux_out']:.5g} kg/(m s) ({run['mass_balance_rel']:.3%})")
+        return run
+    finally:
+        sim.close()
+
+
+def validate_parallel_plate(gradients=(0.001, 0.01), json_path=None, log=print, **kwargs) -> dict:
+    """Every gradient in turn; the JSON is (re)written after each run and on error."""
+    from ..errors import ParameterError
+
+    gradients = list(gradients)
+    if not gradients:
+        raise ParameterError("give at least one gradient")
+    result = {"case": "parallel-plate", "runs": [], "complete": False,
+              "targets": {"mean_velocity_rel": MEAN_VELOCITY_TARGET, "mass_balance_rel": MASS_BALANCE_TARGET,
+                          "reynolds_limit": REYNOLDS_LIMIT}}
+    result.update({k: v for k, v in kwargs.items() if isinstance(v, (int, float, str)) and k != "threads"})
+
+    def save():
+        if json_path is not None:
+            write_json_atomic(json_path, result)
+
+    try:
+        for g in gradients:
+            result["runs"].append(run_parallel_plate(g, log=log, **kwargs))
+            save()
+        result["complete"] = True
+        save()
+        return result
+    except BaseException as exc:
+        result["error"] = f"{type(exc).__name__}: {exc}"
+        if not isinstance(exc, (KeyboardInterrupt, ParameterError)):
+            result["traceback"] = traceback.format_exc(limit=5)
+        save()
+        raise
+
+
+def parallel_plate_passed(result) -> bool:
+    ok = True
+    for r in result["runs"]:
+        if r.get("rel_error") is None:
+            continue
+        if r["re"] <= REYNOLDS_LIMIT and r["rel_error"] > MEAN_VELOCITY_TARGET:
+            ok = False
+        if r.get("mass_balance_rel", 0.0) > MASS_BALANCE_TARGET:
+            ok = False
+    return ok
+
+
+def format_parallel_plate(result) -> str:
+    lines = [f"parallel-plate (targets: |v - v_cubic| <= {MEAN_VELOCITY_TARGET:.0%} where Re <= {REYNOLDS_LIMIT:g}, "
+             f"mass in vs out <= {MASS_BALANCE_TARGET:.0%})",
+             f"{'dh/dx':>8} {'Re':>8} {'v_sph':>11} {'v_cubic':>11} {'error':>8} {'flux in':>11} {'flux out':>11} "
+             f"{'balance':>8} {'t_steady':>9} {'steps':>7} {'wall s':>7} {'particles':>9}"]
+    for r in result["runs"]:
+        if r.get("rel_error") is None:
+            lines.append(f"{r['gradient']:>8g} {r['re']:>8.3g}  (estimate only: {r.get('estimate')})")
+            continue
+        ts = r["steady_time_s"]
+        counts = [c["active"] for c in r["particle_counts"]]
+        lines.append(f"{r['gradient']:>8g} {r['re']:>8.3g} {r['mean_velocity_sph']:>11.5g} "
+                     f"{r['mean_velocity_cubic_law']:>11.5g} {r['rel_error']:>8.3%} {r['mass_flux_in']:>11.5g} "
+                     f"{r['mass_flux_out']:>11.5g} {r['mass_balance_rel']:>8.3%} "
+                     f"{(format(ts, '.3g') if ts is not None else 'no'):>9} {r['steps']:>7} {r['wall_time_s']:>7.1f} "
+                     f"{min(counts)}-{max(counts):<5}")
+    return "\n".join(lines)
