@@ -58,6 +58,9 @@ def _register_builtin() -> None:
              "start-up Couette flow, periodic in x, against Morris et al.'s series", options)
     register("poiseuille", _channel_runner("poiseuille"), format_table, _channel_passed,
              "start-up Poiseuille flow, periodic in x, against Morris et al.'s series", options)
+    from .analysis.open_validation import register_commands
+
+    register_commands(register, options)  # couette-open, poiseuille-open, parallel-plate
 
 
 def add_commands(sub) -> None:

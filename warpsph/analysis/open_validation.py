@@ -340,3 +340,52 @@ def format_parallel_plate(result) -> str:
                      f"{(format(ts, '.3g') if ts is not None else 'no'):>9} {r['steps']:>7} {r['wall_time_s']:>7.1f} "
                      f"{min(counts)}-{max(counts):<5}")
     return "\n".join(lines)
+
+
+# -- CLI -----------------------------------------------------------------------------------------
+def register_commands(register, scheme_options) -> None:
+    """Register ``couette-open``, ``poiseuille-open`` and ``parallel-plate`` with
+    ``warpsph.cli_validate.register`` (called from its ``_register_builtin``)."""
+    from .validation import format_table
+
+    def open_runner(name):
+        def run(args):
+            return validate_open_channel(name, n_across=args.across, scheme=args.scheme, precision=args.precision,
+                                         device=args.device, end_time=args.end_time, threads=args.threads,
+                                         json_path=args.json_path, log=None if args.quiet else print)
+        return run
+
+    def open_passed(result) -> bool:
+        if result.get("scheme") != "default":
+            return True
+        return all(p["l2_rel_error"] <= 0.01 for p in result["profiles"])
+
+    def pp_options(p):
+        scheme_options(p)
+        p.add_argument("--gradient", type=float, action="append", default=None,
+                       help="hydraulic gradient dh/dx (repeatable; default 0.001 and 0.01); "
+                            f"the paper's set: {' '.join(map(str, PAPER_GRADIENTS))}")
+        p.add_argument("--length", type=float, default=5.0e-3, help="plate length [m] (default 5 mm)")
+        p.add_argument("--driving", choices=["body-force", "pressure", "velocity"], default="body-force",
+                       help="body-force: g dh/dx with equal layer pressures (default); pressure: rho g dh/dx L "
+                            "between the layers; velocity: cubic-law inlet profile (true by construction)")
+        p.add_argument("--rel-tol", type=float, default=1.0e-3, help="steady when the mean velocity changes by "
+                                                                       "less than this over the window")
+        p.add_argument("--window", type=float, default=None, help="steady-state window [s] (default e^2/(pi^2 nu))")
+        p.add_argument("--estimate-only", action="store_true", help="print the estimated cost and stop")
+
+    def pp_runner(args):
+        return validate_parallel_plate(
+            args.gradient or [0.001, 0.01], json_path=args.json_path, log=None if args.quiet else print,
+            n_across=args.across, length=args.length, driving=args.driving, rel_tol=args.rel_tol,
+            window=args.window, max_time=args.end_time, precision=args.precision, device=args.device,
+            threads=args.threads, estimate_only=args.estimate_only, scheme=args.scheme)
+
+    register("couette-open", open_runner("couette-open"), format_table, open_passed,
+             "start-up Couette flow with open entry/exit layers (Fig. 2 set-up) against Morris et al.'s series",
+             scheme_options)
+    register("poiseuille-open", open_runner("poiseuille-open"), format_table, open_passed,
+             "start-up Poiseuille flow with open entry/exit layers (Fig. 2 set-up) against Morris et al.'s series",
+             scheme_options)
+    register("parallel-plate", pp_runner, format_parallel_plate, parallel_plate_passed,
+             "parallel-plate model (section 4.2): steady mean velocity vs the cubic law, mass balance", pp_options)
