@@ -71,11 +71,19 @@ def test_sound_speed_and_viscous_model_applied_after_the_build():
     assert p.numerics.viscosity_model == "strain" and p.numerics.wall_velocity == "extrapolated"
 
 
-@pytest.mark.parametrize("name", ["couette", "poiseuille"])
-def test_examples_load_and_build(name):
-    cfg = config.load_case_file(EXAMPLES / f"{name}.toml")
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.stem)
+def test_examples_load_and_build(path):
+    cfg = config.load_case_file(path)
     case = cfg.build()
-    assert case.name == name and cfg.run.end_time > 0 and "usd" in cfg.output.formats
+    assert cfg.builder == path.stem and cfg.run.end_time > 0 and "usd" in cfg.output.formats
+    assert case.name.replace("-", "_").startswith(path.stem.split("_")[0])
+
+
+def test_every_paper_case_has_an_example():
+    have = {p.stem for p in EXAMPLES.glob("*.toml")}
+    assert {"couette", "poiseuille"} <= have
+    # the fracture cases, once registered, need an example too (polyline_fracture needs data files)
+    assert set(config.CASE_BUILDERS) - {"polyline_fracture"} <= have
 
 
 def test_builtin_config_and_overrides():

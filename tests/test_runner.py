@@ -187,6 +187,23 @@ def test_killed_run_keeps_usd_and_checkpoint_and_resumes(tmp_path):
     assert np.array_equal(data["frames"][-1]["fluid"]["position"], ref_data["frames"][-1]["fluid"]["position"])
 
 
+def test_resume_a_run_made_without_a_case_file(tmp_path):
+    import warpsph
+
+    def sim():
+        return warpsph.Simulation(warpsph.couette(n_across=6), threads=1)
+
+    out = config.OutputSettings(interval=INTERVAL, checkpoint_every=15)
+    ref = runner.Run(sim(), tmp_path / "a", 0.16, output=out, progress="none")
+    ref.run()
+    runner.Run(sim(), tmp_path / "b", 0.08, output=out, progress="none").run()
+    with pytest.raises(ParameterError, match="holds no case document .* pass sim=Simulation"):
+        runner.Run.resume(tmp_path / "b")
+    resumed = runner.Run.resume(tmp_path / "b", end_time=0.16, sim=sim(), progress="none")
+    resumed.run()
+    assert_same_state(ref, resumed)
+
+
 def test_ctrl_c_keeps_checkpoint_and_frames(tmp_path):
     run = make_run(tmp_path, 1.0, checkpoint_every=20)
     real_step = run.sim.step

@@ -37,7 +37,7 @@ import numpy as np
 import warp as wp
 
 from .errors import InstabilityError, ParameterError
-from .kinds import FLUID, INACTIVE
+from .kinds import ENTRY, EXIT, FLUID, INACTIVE
 from .config import CaseConfig, GuardSettings, OutputSettings, config_from_dict
 
 CHECKPOINT_NAME = "checkpoint.npz"
@@ -48,8 +48,8 @@ FORMAT_VERSION = 1
 
 # -- the instability guard ----------------------------------------------------------------
 def fluid_bounds(sim, guard: GuardSettings) -> tuple[np.ndarray, np.ndarray]:
-    """Where fluid may be: the initial fluid region grown by ``wall_tolerance`` dx on the
-    non-periodic axes (a case may give its own as ``case.info["fluid_bounds"]``), clipped to
+    """Where fluid may be: the box of the initial fluid and entry/exit particles grown by
+    ``wall_tolerance`` dx on the non-periodic axes (a case may give its own as ``case.info["fluid_bounds"]``), clipped to
     the case extent; periodic x is bounded by the extent only."""
     case = sim.case
     lo_ext, hi_ext = (np.asarray(a, dtype=np.float64) for a in case.extent)
@@ -57,7 +57,8 @@ def fluid_bounds(sim, guard: GuardSettings) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = (np.asarray(a, dtype=np.float64) for a in case.info["fluid_bounds"])
         return lo, hi
     pos = np.asarray(case.particles.position, dtype=np.float64)
-    fluid = np.asarray(case.particles.kind) == FLUID
+    # fluid, and the entry/exit layers it comes from and goes to (open boundaries)
+    fluid = np.isin(np.asarray(case.particles.kind), (FLUID, ENTRY, EXIT))
     if not fluid.any():
         return lo_ext.copy(), hi_ext.copy()
     tol = guard.wall_tolerance * sim.params.numerics.dx
@@ -384,23 +385,32 @@ class Run:
 
     @classmethod
     def resume(cls, out_dir, end_time: float | None = None, device: str | None = None,
-               threads: int | None = None, **kwargs) -> "Run":
-        """A Run continuing from ``out_dir/checkpoint.npz`` in a new Simulation; the case is
-        rebuilt from the case document stored in the checkpoint."""
+               threads: int | None = None, sim=None, **kwargs) -> "Run":
+        """A Run continuing from ``out_dir/checkpoint.npz`` in a new Simulation: the case is
+        rebuilt from the case document stored in the checkpoint, or ``sim`` (a fresh
+        Simulation of the same case) is used, for runs made without a case file."""
         from .io.checkpoint import load_checkpoint
 
         out_dir = Path(out_dir)
         arrays, meta = load_checkpoint(out_dir / CHECKPOINT_NAME)
         doc = meta.get("config")
-        if doc is None:
-            raise ParameterError(f"{out_dir / CHECKPOINT_NAME} holds no case document (written by a Run without config)")
-        cfg = config_from_dict(doc["doc"], source=doc.get("source", "checkpoint"), path=doc.get("path"))
         run_meta = meta["run"]
         output = OutputSettings(**{**run_meta["output"], "formats": tuple(run_meta["output"]["formats"])})
         kwargs.setdefault("output", output)
         kwargs.setdefault("guard", GuardSettings(**run_meta["guard"]))
-        run = cls.from_config(cfg, out_dir, device=device or meta["solver"]["device"], threads=threads,
-                              end_time=end_time if end_time is not None else run_meta["end_time"], **kwargs)
+        end_time = end_time if end_time is not None else run_meta["end_time"]
+        if sim is not None:
+            cfg = None
+            if doc is not None:
+                cfg = config_from_dict(doc["doc"], source=doc.get("source", "checkpoint"), path=doc.get("path"))
+            run = cls(sim, out_dir, end_time, config=cfg, **kwargs)
+        else:
+            if doc is None:
+                raise ParameterError(f"{out_dir / CHECKPOINT_NAME} holds no case document (written by a Run "
+                                     f"without config): pass sim=Simulation(same case)")
+            cfg = config_from_dict(doc["doc"], source=doc.get("source", "checkpoint"), path=doc.get("path"))
+            run = cls.from_config(cfg, out_dir, device=device or meta["solver"]["device"], threads=threads,
+                                  end_time=end_time, **kwargs)
         if run.interval != run_meta["interval"]:
             run.interval = run_meta["interval"]
         restore(run.sim, arrays, meta["solver"])
