@@ -353,6 +353,9 @@ def test_cli_list_run_and_errors(tmp_path, capsys):
         ([str(case), "--out", str(tmp_path / "b"), "--end-time", "-1"], "--end-time must be positive"),
         ([str(case)], "--out DIR is required"),
         (["--resume", str(tmp_path / "nothing")], "no checkpoint.npz there"),
+        (["--resume", str(o), "--output-interval", "0.05"], "--output-interval cannot change on --resume"),
+        (["--resume", str(o), "--usda"], "--usda cannot change on --resume"),
+        ([str(case), "--resume", str(o)], "--resume DIR takes the case from DIR's checkpoint"),
     ]:
         assert main(["run", *argv]) == 2
         assert message in capsys.readouterr().err

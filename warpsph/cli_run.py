@@ -84,16 +84,16 @@ def run_command(args) -> int:
         if not (folder / CHECKPOINT_NAME).is_file():
             raise FileNotFoundError(f"--resume {folder}: no {CHECKPOINT_NAME} there")
         ov = _overrides(args)
+        out = {k: v for k, v in ov["output"].items() if v is not None}
+        if "interval" in out:
+            raise ParameterError("--output-interval cannot change on --resume (the frame times continue)")
+        if "usda" in out:
+            raise ParameterError("--usda cannot change on --resume (the USD file continues)")
         run = Run.resume(folder, end_time=args.end_time, device=args.device, threads=args.threads,
                          progress=progress)
-        out = {k: v for k, v in ov["output"].items() if v is not None}
         if out:
-            mapping = {"format": "formats", "interval": None}
-            changes = {mapping.get(k, k): (tuple(v) if k == "format" else v) for k, v in out.items()
-                       if mapping.get(k, k) is not None}
+            changes = {("formats" if k == "format" else k): (tuple(v) if k == "format" else v) for k, v in out.items()}
             run.output = replace(run.output, **changes)
-            if "interval" in out:
-                raise ParameterError("--output-interval cannot change on --resume (frame times must continue)")
     else:
         if args.case is None:
             raise ParameterError("give a case file or a built-in case name (warpsph run --list names them)")
