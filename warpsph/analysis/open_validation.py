@@ -78,7 +78,7 @@ def estimated_steady_time(aperture: float, nu: float, window: float, rel_tol: fl
     """When the start-up mean velocity changes by less than rel_tol over window: the slowest mode
     decays as (96/pi^4) exp(-pi^2 nu t / e^2) (Morris et al.'s series, averaged over the gap)."""
     tau = aperture**2 / (math.pi**2 * nu)
-    amp = 96.0 / math.pi**4 * (1.0 - math.exp(-window / tau))
+    amp = 96.0 / math.pi**4 * (math.exp(window / tau) - 1.0)  # v(t) - v(t - window), relative
     return max(window, tau * math.log(max(amp / rel_tol, 1.0)))
 
 

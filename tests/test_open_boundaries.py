@@ -1,0 +1,272 @@
+"""Open boundaries: entry/exit layers, kind transitions, slot recycling, bad input, and a
+coarse open Poiseuille (parallel-plate) run against the cubic law.
+
+Coarse resolutions only (10 across a 1 mm gap, dx = 0.1 mm); the full-resolution numbers
+are produced by ``warpsph validate parallel-plate`` (see docs/open_boundaries.md).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from warpsph.analysis import analytic
+from warpsph.analysis.open_validation import (SteadyStateDetector, mean_velocity, port_mass_fluxes,
+                                              validate_parallel_plate)
+from warpsph.boundaries import InletProfile, OpenBoundaries, OpenPort, check_driving
+from warpsph.cases.open_channel import open_channel, parallel_plate
+from warpsph.errors import CapacityError, ParameterError
+from warpsph.kinds import ENTRY, EXIT, FLUID, INACTIVE, WALL
+from warpsph.simulation import Simulation
+
+GAP = 1.0e-3
+N = 10
+DX = GAP / N
+
+
+def _prescribed_case(length=1.0e-3, mean=1.0e-3):
+    profile = InletProfile.poiseuille(mean_velocity=mean)
+    return open_channel("test", N, GAP, length, 1.0e-6, 1000.0, inlet_profile=profile, inlet_pressure=None,
+                        outlet_pressure=0.0, force_scale=1e-2)
+
+
+@pytest.fixture(scope="module")
+def prescribed_sim():
+    sim = Simulation(_prescribed_case(), threads=1)
+    yield sim
+    sim.close()
+
+
+# -- profiles ---------------------------------------------------------------------------------
+def test_profiles_values():
+    s = np.linspace(0, 1, 129)
+    p = InletProfile.poiseuille(mean_velocity=2.0).values(129, 1e-3)
+    assert np.allclose(p, 12.0 * s * (1 - s))
+    assert np.trapezoid(p, s) == pytest.approx(2.0, rel=1e-4)
+    q = InletProfile.poiseuille(flow_rate=3e-6).values(129, 1e-3)  # q / e = 3 mm/s mean
+    assert np.trapezoid(q, s) == pytest.approx(3e-3, rel=1e-4)
+    assert np.allclose(InletProfile.uniform(0.5).values(5, 1.0), 0.5)
+    assert np.allclose(InletProfile.coerce(lambda s: s).values(3, 1.0), [0, 0.5, 1])
+    assert np.allclose(InletProfile.from_callable(lambda t: t * 1e3, metres=True).values(3, 2e-3), [0, 1, 2])
+    assert np.allclose(InletProfile.coerce([0.0, 1.0, 0.0]).values(5, 1.0), [0, 0.5, 1, 0.5, 0])
+
+
+def test_entry_layer_profile(prescribed_sim):
+    """Entry particles: n = ceil(support/dx) layers upstream of x = 0, each moving at the parabola
+    6 U s (1 - s) of its lateral position, after a step as before."""
+    sim = prescribed_sim
+    n_layers = sim.params.numerics.wall_layers
+    assert n_layers == math.ceil(sim.params.support_radius / DX - 1e-9) == 4
+    sim.step()
+    kind, x, v = sim.state.kind.numpy(), sim.state.x.numpy(), sim.state.v.numpy()
+    entry = kind == ENTRY
+    assert entry.sum() == n_layers * N
+    assert (x[entry, 0] < 0).all() and (x[entry, 0] > -n_layers * DX).all()
+    s = x[entry, 1] / GAP
+    assert np.allclose(v[entry, 0], 6e-3 * s * (1 - s), rtol=1e-3)  # 129-node table, linear interpolation
+    assert np.allclose(v[entry, 1], 0.0)
+    assert (kind == EXIT).sum() == n_layers * N
+
+
+# -- transitions ------------------------------------------------------------------------------
+def _move(sim, index, x_new):
+    x = sim.state.x.numpy()
+    x[index, 0] = x_new
+    sim.state.x.assign(x)
+
+
+def test_kind_transitions_and_recycling():
+    sim = Simulation(_prescribed_case(), threads=1)
+    try:
+        rt = sim.boundaries
+        kind, x = sim.state.numpy("kind"), sim.state.numpy("x")  # copies (numpy() views CPU memory)
+        n0 = {k: int((kind == k).sum()) for k in (FLUID, ENTRY, EXIT, INACTIVE)}
+        length, depth = 1.0e-3, 4 * DX
+        # the front entry particle of row 3 crosses the inlet; a fluid particle crosses the outlet;
+        # the last exit particle of row 5 leaves the exit layer
+        e = int(np.flatnonzero((kind == ENTRY) & np.isclose(x[:, 1], 3.5 * DX) & np.isclose(x[:, 0], -0.5 * DX))[0])
+        f = int(np.flatnonzero((kind == FLUID) & np.isclose(x[:, 1], 7.5 * DX) & (x[:, 0] > length - DX))[0])
+        o = int(np.flatnonzero((kind == EXIT) & np.isclose(x[:, 1], 5.5 * DX) & (x[:, 0] > length + depth - DX))[0])
+        _move(sim, e, 0.01 * DX)
+        _move(sim, f, length + 0.01 * DX)
+        _move(sim, o, length + depth + 0.01 * DX)
+        rt.after_step(sim.solver, 0.0)
+        kind2, x2 = sim.state.numpy("kind"), sim.state.numpy("x")
+        assert kind2[e] == FLUID and kind2[f] == EXIT
+        # the exit particle's slot went INACTIVE, onto the free-slot stack, and was popped at
+        # once for the replacement entry particle
+        new = np.flatnonzero((kind2 == ENTRY) & ((kind == INACTIVE) | (kind == EXIT)))
+        assert new.tolist() == [o], "one replacement entry particle, in the recycled slot"
+        j = o
+        assert x2[j, 0] == pytest.approx(0.01 * DX - depth, abs=1e-9) and x2[j, 1] == pytest.approx(3.5 * DX)
+        assert sim.model.mass.numpy()[j] == pytest.approx(sim.model.mass.numpy()[e])
+        assert np.allclose(sim.model.wall_velocity.numpy()[j], sim.model.wall_velocity.numpy()[e])
+        assert rt.created == 1 and rt.removed == 1
+        assert sim.solver._rebuild_needed  # request_rebuild() after a creation
+        assert int((kind2 == ENTRY).sum()) == n0[ENTRY]
+        assert int((kind2 == FLUID).sum()) == n0[FLUID]  # +1 from the inlet, -1 to the outlet
+        assert int((kind2 == EXIT).sum()) == n0[EXIT]  # +1 from the fluid, -1 removed
+        assert int((kind2 == INACTIVE).sum()) == n0[INACTIVE]  # one slot freed, one reused
+        crossed = rt.mass_crossed_by_port()
+        m = float(sim.model.mass.numpy()[e])
+        assert crossed["inlet"] == pytest.approx(m) and crossed["outlet"] == pytest.approx(m)
+        # the freed slot is reused by the next creation
+        e2 = int(np.flatnonzero((kind2 == ENTRY) & np.isclose(x2[:, 1], 1.5 * DX) & np.isclose(x2[:, 0], -0.5 * DX))[0])
+        _move(sim, e2, 0.02 * DX)
+        free_before = rt.free_slots
+        rt.after_step(sim.solver, 0.0)
+        assert rt.free_slots == free_before - 1 and rt.created == 2
+    finally:
+        sim.close()
+
+
+def test_capacity_error_names_slots_needed():
+    case = _prescribed_case()
+    sim = Simulation(case, threads=1, capacity=len(case.particles))  # no spare slot
+    try:
+        kind, x = sim.state.kind.numpy(), sim.state.x.numpy()
+        e = int(np.flatnonzero((kind == ENTRY) & np.isclose(x[:, 0], -0.5 * DX))[0])
+        _move(sim, e, 0.01 * DX)
+        with pytest.raises(CapacityError, match=rf"needs at least {len(case.particles) + 1} slots"):
+            sim.boundaries.after_step(sim.solver, 0.0)
+    finally:
+        sim.close()
+
+
+def test_count_conservation_steady_flow():
+    """A gradient-driven open channel over ~1 s (~4000 steps, ~400 creations): the layers stay
+    full, the active count never changes by more than a few particles, mass in = mass out."""
+    case = parallel_plate(0.01, n_across=N, length=2.0e-3)
+    sim = Simulation(case, threads=2)
+    try:
+        rt = sim.boundaries
+        n_active0 = sim.n_particles
+        n_entry0 = rt.counts()["entry"]
+        actives, entries = [], []
+        t_end, dt_sample = 1.0, 0.05
+        t = 0.0
+        while t < t_end - 1e-12:
+            t += dt_sample
+            sim.advance_to(t)
+            c = rt.counts()
+            actives.append(c["fluid"] + c["entry"] + c["exit"] + c["wall"])
+            entries.append(c["entry"])
+        assert rt.created > 300
+        assert all(e == n_entry0 for e in entries), "entry layers stay full"
+        assert max(abs(a - n_active0) for a in actives) <= 2 * N
+        assert abs((rt.created - rt.removed)) <= 2 * N
+        crossed = rt.mass_crossed_by_port()
+        assert crossed["outlet"] == pytest.approx(crossed["inlet"], rel=0.05)
+        f = port_mass_fluxes(sim)
+        assert f["outlet"] == pytest.approx(f["inlet"], rel=0.01)
+        u = mean_velocity(sim, 1.0e-3, GAP, N)
+        assert u == pytest.approx(case.info["mean_velocity_cubic_law"], rel=0.05)  # not yet steady at Re = 8
+    finally:
+        sim.close()
+
+
+def test_open_poiseuille_cubic_law_coarse(tmp_path):
+    """Gradient-driven parallel plates (body force, layers take the fluid's velocity: no flow
+    rate prescribed), 10 across, 2 mm long, to steady state: within 2.5% of eq. 16 and the
+    mass fluxes in and out within 1% (measured: 1.3% and 0.06%)."""
+    path = tmp_path / "pp.json"
+    result = validate_parallel_plate([0.001], json_path=path, log=None, n_across=N, length=2.0e-3, threads=2)
+    run = result["runs"][0]
+    assert run["steady_time_s"] is not None and run["steady_time_s"] < 1.5
+    assert run["rel_error"] < 0.025
+    assert run["mass_balance_rel"] < 0.01
+    data = json.loads(path.read_text())
+    assert data["case"] == "parallel-plate"
+    keys = {"gradient", "re", "mean_velocity_sph", "mean_velocity_cubic_law", "rel_error", "mass_flux_in",
+            "mass_flux_out", "steady_time_s", "steps", "wall_time_s"}
+    assert keys <= set(data["runs"][0])
+    assert data["runs"][0]["re"] == pytest.approx(analytic.reynolds_number(run["mean_velocity_cubic_law"], GAP, 1e-6))
+
+
+def test_cli_estimate_only(capsys):
+    from warpsph.cli import main
+
+    rc = main(["validate", "parallel-plate", "--gradient", "0.01", "--gradient", "0.001", "--across", "10",
+               "--length", "2e-3", "--estimate-only", "--threads", "1"])
+    out = capsys.readouterr().out
+    assert "particle-steps" in out and "dh/dx = 0.01" in out and "dh/dx = 0.001" in out
+    assert rc == 0
+
+
+# -- steady state -----------------------------------------------------------------------------
+def test_steady_state_detector():
+    tau = 0.1
+    det = SteadyStateDetector(window=tau, rel_tol=1e-3)
+    t = 0.0
+    while not det.update(t, 1.0 - math.exp(-t / tau)) and t < 5:
+        t += 0.005
+    # change over one tau is e^{-t/tau} (e - 1) <= 1e-3  ->  t = tau ln(1718) = 0.745 s
+    assert det.steady_time == pytest.approx(tau * math.log((math.e - 1) / 1e-3), abs=0.006)
+    with pytest.raises(ParameterError, match="window"):
+        SteadyStateDetector(window=0.0)
+
+
+# -- bad input --------------------------------------------------------------------------------
+@pytest.mark.parametrize("profile, message", [
+    (InletProfile.uniform(-1e-3), "negative"),
+    (InletProfile.from_array([0.0, float("nan"), 0.0]), "not finite"),
+    (lambda s: -s, "negative"),
+])
+def test_bad_inlet_profile(profile, message):
+    with pytest.raises(ParameterError, match=message):
+        OpenPort("in", "inlet", (0, 0), (0, GAP), (1, 0), velocity=profile)
+
+
+def test_outlet_no_fluid_can_reach():
+    spec = OpenBoundaries([OpenPort("in", "inlet", (0, 0), (0, GAP), (1, 0), velocity=1e-3),
+                           OpenPort("out", "outlet", (5e-3, 0), (5e-3, GAP), (1, 0))], DX, 4)
+    fluid = np.column_stack([(np.arange(10) + 0.5) * DX, np.full(10, 0.5 * GAP)])
+    with pytest.raises(ParameterError, match="no fluid can reach it"):
+        spec.check(fluid, np.full(10, FLUID), 3.3 * DX)
+    # an outlet pointing back into the fluid has no fluid upstream either
+    spec = OpenBoundaries([OpenPort("in", "inlet", (0, 0), (0, GAP), (1, 0), velocity=1e-3),
+                           OpenPort("out", "outlet", (1e-3, 0), (1e-3, GAP), (-1, 0))], DX, 4)
+    with pytest.raises(ParameterError, match="no fluid can reach it"):
+        spec.check(fluid, np.full(10, FLUID), 3.3 * DX)
+
+
+def test_entry_layers_overlapping_walls():
+    # an inlet segment wider than the channel: its layers reach into the wall rows
+    spec = OpenBoundaries([OpenPort("in", "inlet", (0, -0.5e-3), (0, GAP), (1, 0), velocity=1e-3),
+                           OpenPort("out", "outlet", (1e-3, 0), (1e-3, GAP), (1, 0))], DX, 4)
+    walls = np.column_stack([(np.arange(-4, 14) + 0.5) * DX, np.full(18, -0.5 * DX)])
+    fluid = np.column_stack([(np.arange(10) + 0.5) * DX, np.full(10, 0.5 * GAP)])
+    pos = np.vstack([walls, fluid])
+    kinds = np.concatenate([np.full(18, WALL), np.full(10, FLUID)])
+    with pytest.raises(ParameterError, match="overlap wall particles"):
+        spec.check(pos, kinds, 3.3 * DX)
+
+
+def test_zero_gradient_no_driving():
+    with pytest.raises(ParameterError, match="hydraulic gradient is zero"):
+        parallel_plate(0.0, n_across=N, length=2e-3)
+    ports = [OpenPort("in", "inlet", (0, 0), (0, GAP), (1, 0), pressure=0.0),
+             OpenPort("out", "outlet", (1e-3, 0), (1e-3, GAP), (1, 0), pressure=0.0)]
+    with pytest.raises(ParameterError, match="nothing drives the flow"):
+        check_driving((0.0, 0.0), ports)
+    check_driving((0.0, 0.0), [ports[0], OpenPort("o", "outlet", (1e-3, 0), (1e-3, GAP), (1, 0), pressure=1.0)])
+    with pytest.raises(ParameterError, match="gradient must be >= 0"):
+        parallel_plate(-0.01, n_across=N, length=2e-3)
+
+
+def test_port_validation():
+    with pytest.raises(ParameterError, match="normal to the segment"):
+        OpenPort("in", "inlet", (0, 0), (0, GAP), (1, 1e-3))
+    with pytest.raises(ParameterError, match="kind must be"):
+        OpenPort("in", "side", (0, 0), (0, GAP), (1, 0))
+    with pytest.raises(ParameterError, match="outlet's velocity comes from the fluid"):
+        OpenPort("out", "outlet", (0, 0), (0, GAP), (1, 0), velocity=1e-3)
+    with pytest.raises(ParameterError, match="at least one inlet and one outlet"):
+        OpenBoundaries([OpenPort("in", "inlet", (0, 0), (0, GAP), (1, 0))], DX, 4)
+
+    class GeometryPort:  # duck-typed geometry.Port
+        name, kind, p0, p1, direction, layers = "p", "inlet", np.zeros(2), np.array([0.0, GAP]), np.array([1.0, 0]), None
+
+    p = OpenPort.from_port(GeometryPort())
+    assert p.width == pytest.approx(GAP) and np.allclose(p.tangent, [0, 1])
