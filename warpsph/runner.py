@@ -21,7 +21,9 @@ time, step, the next frame index and the case document; on resume the grid is re
 arrays and counters are saved too. This reproduces what the
 uninterrupted run is using, so resuming gives the same arrays bit for bit (same device and
 precision). A finished run with checkpoints also checkpoints its end state, so
-``Run.resume(dir, end_time=later)`` extends it.
+``Run.resume(dir, end_time=later)`` extends it; that is bit for bit the same as one run to
+``later`` when the first end time is a frame time (k * interval), since the step before an
+end time is shortened to land on it.
 """
 
 from __future__ import annotations
