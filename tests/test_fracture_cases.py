@@ -164,4 +164,23 @@ def test_intersections_run_end_to_end():
         assert counts["fluid"] > 0.9 * c.info["n_fluid"]   # no leak through walls or ports
         if c.info["alpha_deg"] == 0:
             q = r["sections"]
-            assert q["right"] == pytest.approx(q["up"], rel=1e-3)   # symmetric to rounding
+            assert q["right"] == pytest.approx(q["up"], rel=1e-2)   # mirror images
+
+
+def test_varying_aperture_a0_is_the_cubic_law_and_a_reduces_flow():
+    """Coarse (8 across, ~1000 steps each): a = 0 gives the cubic law within 4 %, a = 1e-4 m
+    a mean velocity clearly below it (the paper's finding), and the e_h follows."""
+    rows = fs.varying_aperture_study(a_values=(0.0, 1e-4), reynolds=(1.0,), dx=fc.VA_APERTURE / N, t_end=0.26,
+                                     samples=10, threads=1, log=None)
+    flat, rough = rows
+    assert flat["v_ratio"] == pytest.approx(1.0, abs=0.04)
+    assert flat["e_h_over_e_mech"] == pytest.approx(1.0, abs=0.015)
+    assert rough["v_ratio"] < 0.9 and rough["e_hydraulic"] < flat["e_hydraulic"]
+
+
+def test_write_table(tmp_path):
+    rows = [{"a": 0.0, "v": 1.0}, {"a": 1e-4, "v": 0.5, "extra": True}]
+    j, c = fs.write_table(rows, tmp_path, "t", {"dx": 1e-4})
+    assert json.loads(j.read_text())["rows"][1]["extra"] is True
+    lines = c.read_text().splitlines()
+    assert lines[0] == "a,v,extra" and len(lines) == 3

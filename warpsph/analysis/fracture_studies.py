@@ -180,6 +180,7 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
         "sections": q_sections, "sections_interpolated": q_interp, "flow_rate": float(np.mean(list(q_sections.values()))),
         "section_spread": float(np.ptp(list(q_sections.values())) / max(abs(np.mean(list(q_sections.values()))), 1e-300)),
         "pressure": fits, "port_mass_rate": rates, "counts": counts,
+        "fluid_change": (counts["fluid"] / case.info["n_fluid"] - 1.0) if counts else float("nan"),
         "history": [{"time": h["time"], "steps": h["steps"], "sections": h["sections"]} for h in history],
     }
 
@@ -242,7 +243,7 @@ def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 
                 "v_local_cubic_law": analytic.cubic_law_flow_rate(case.info["local_cubic_law_aperture"], gradient,
                                                                   rho, rho * nu) / e,
                 "e_hydraulic": e_h, "e_h_over_e_mech": e_h / case.info["mechanical_aperture"],
-                "section_spread": r["section_spread"], "dp_dx_sph": r["pressure"]["channel"]["gradient"],
+                "section_spread": r["section_spread"], "fluid_change": r["fluid_change"], "dp_dx_sph": r["pressure"]["channel"]["gradient"],
                 "steady": r["steady"], "time": r["time"], "steps": r["steps"], "wall_s": r["wall_s"],
             })
     return rows
@@ -308,7 +309,7 @@ def intersection_row(case, r, alpha, re, v_in, rho, mu) -> dict:
     for b in ("left", "down"):
         row[f"p_{b}_sph"] = r["pressure"][b]["p_port"]
         row[f"p_{b}_network"] = net.pressure[b]
-    row.update(steady=r["steady"], time=r["time"], steps=r["steps"], wall_s=r["wall_s"])
+    row.update(fluid_change=r["fluid_change"], steady=r["steady"], time=r["time"], steps=r["steps"], wall_s=r["wall_s"])
     row["e_mechanical"] = width
     return row
 
