@@ -3,7 +3,10 @@
 import warp as _wp
 
 # Warp's start-up and module-load lines would interleave with tables and JSON on stdout
+# (warp >= 1.12 reads log_level; older versions read quiet)
 _wp.config.quiet = True
+if hasattr(_wp, "LOG_WARNING"):
+    _wp.config.log_level = _wp.LOG_WARNING
 
 from .builder import ParticleArrays
 from .cases import Case, couette, poiseuille
