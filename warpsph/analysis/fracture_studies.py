@@ -78,7 +78,7 @@ def pressure_fits(frame: dict, case) -> dict:
     """Linear fits p = p0 + G s of the fluid pressure [Pa] along each branch.
 
     Intersections: for each port, the fluid in the branch (lateral position inside the port
-    segment) between 20% and 80% of branch_length from the port; s [m] along the port's flow
+    segment) between 20% and 80% of the branch's walled length (info["walled_length"]) from the port; s [m] along the port's flow
     direction from the port segment; returns {port: {"gradient": G [Pa/m], "p_port": p at s=0}}.
     Channels: one fit {"channel": ...} over the middle 60% of the length along flow_axis (s = x).
     """
@@ -87,8 +87,8 @@ def pressure_fits(frame: dict, case) -> dict:
     out = {}
     info = case.info
     if "branch_length" in info:
-        bl = info["branch_length"]
         for port in case.open_boundaries.ports:
+            bl = info.get("walled_length", {}).get(port.name, info["branch_length"])
             s, t = port.coords(pos)
             inward = s if port.kind == "inlet" else -s            # distance from the port into the domain
             sel = (t > 0) & (t < port.width) & (inward > 0.2 * bl) & (inward < 0.8 * bl)

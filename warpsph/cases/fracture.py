@@ -344,13 +344,28 @@ def varying_aperture_case(
     return case
 
 
-def _intersection_sections(domain, branch_length, width):
-    """A cross-section across each branch, half way along it, normal = outward flow direction
-    (from the centre to the port) for outlets, inward for inlets (the direction of flow)."""
+def _walled_lengths(alpha_deg, width, branch_length) -> dict:
+    """Length [m] of each branch between its port and where both its walls begin (the
+    straight, walled part); the rotated right branch's lower wall starts further out."""
+    h = 0.5 * width
+    E = h + branch_length
+    out = {name: branch_length for name in ("left", "down", "up", "right")}
+    if alpha_deg:
+        al = math.radians(alpha_deg)
+        u = np.array([math.cos(al), -math.sin(al)])
+        y_up = h * (1.0 - math.sin(al)) / math.cos(al)
+        y_low = -h * (1.0 + math.sin(al)) / math.cos(al)
+        start = max(float(np.dot([h, y_low], u)), float(np.dot([h, y_up], u)))
+        out["right"] = E - start
+    return out
+
+
+def _intersection_sections(domain, walled):
+    """A cross-section across each branch, half way along its walled part; normal = the flow
+    direction of the port (into the domain at inlets, out of it at outlets)."""
     out = []
     for port in domain.ports:
-        outward = port.outward
-        centre = port.centre - outward * 0.5 * branch_length
+        centre = port.centre - port.outward * 0.5 * walled[port.name]
         half = 0.5 * port.width * port.tangent
         out.append((port.name, tuple(centre - half), tuple(centre + half), tuple(port.direction)))
     return out
@@ -360,10 +375,12 @@ def _intersection_case(dom, alpha, width, branch_length, numerics, driving, inle
                        kinematic_viscosity, name):
     if driving != "velocity":
         raise ParameterError(f"{name}: an intersection is driven by its inlet velocities (driving 'velocity')")
+    walled = _walled_lengths(alpha, width, branch_length)
     case = case_from_domain(dom, numerics, name, "velocity", inlet_velocity, profile=profile, density=density,
                             kinematic_viscosity=kinematic_viscosity,
-                            sections=_intersection_sections(dom, branch_length, width),
+                            sections=_intersection_sections(dom, walled),
                             info={"width": width, "branch_length": branch_length, "alpha_deg": alpha,
+                                  "walled_length": walled,
                                   "mechanical_aperture": width})
     return case
 
