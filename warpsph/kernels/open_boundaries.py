@@ -289,7 +289,9 @@ def build(config: passes.KernelConfig):
                     else:
                         wp.atomic_add(counters, 2, 1)
         elif ki == FLUID:
-            b = find_port(x[i], OUTLET, zero, scalar(1.0e6), n_ports, port_type, origin, direction,
+            # only the strip just beyond the outlet (< 2 depths): fluid elsewhere in the lateral
+            # range of the segment's line (other branches of an intersection) is not touched
+            b = find_port(x[i], OUTLET, zero, scalar(2.0), n_ports, port_type, origin, direction,
                           tangent, length, depth)
             if b >= 0:
                 kind[i] = EXIT
