@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import analytic
+from . import analytic, open_validation
 
 STUDIES = ("varying-aperture", "intersections")
 
@@ -118,8 +118,10 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
     Runs ``n_steps`` steps, or to ``t_end`` [s], in ``samples`` chunks; after each chunk the flow
     rate through every section of ``case.info["sections"]`` is measured (:func:`slab_flow_rate`,
     slabs 2 slab_half_thickness dx thick; also :func:`section_flow_rate`, reported as
-    ``sections_interpolated``) and the pressure fitted (:func:`pressure_fits`); ``port_mass_rate``
-    is the mass that crossed each port over the second half of the samples / (rho0 time). With t_end, the run stops early once the mean section flow rate
+    ``sections_interpolated``) and the pressure fitted (:func:`pressure_fits`); ``port_flow_rate``
+    is the flow rate through each port from its layer particles
+    (:func:`warpsph.analysis.open_validation.port_mass_fluxes` / rho0, averaged like the sections),
+    ``port_mass_rate`` the mass that crossed each port over the second half of the samples / (rho0 time). With t_end, the run stops early once the mean section flow rate
     changed by less than ``steady_tol`` (relative) over each of the last two chunks (after at
     least a third of t_end). The result averages the last ``average`` samples (default: a
     quarter of them, at least 3).
@@ -148,8 +150,10 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
             q = {s["name"]: slab_flow_rate(frame, volume, s, slab) for s in sections}
             q_interp = {s["name"]: section_flow_rate(sim, s) for s in sections}
             fits = pressure_fits(frame, case)
+            flux = open_validation.port_mass_fluxes(sim) if sim.boundaries else {}
+            rho0 = case.params.fluid.density
             history.append({"time": sim.time, "steps": sim.steps, "sections": q, "interpolated": q_interp,
-                            "pressure": fits,
+                            "port_flux": {n: f / rho0 for n, f in flux.items()}, "pressure": fits,
                             "mass_crossed": sim.boundaries.mass_crossed_by_port() if sim.boundaries else {}})
             if log:
                 log(f"  t = {sim.time:.4g} s, step {sim.steps}: q = "
@@ -166,6 +170,7 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
     last = history[-average:]
     q_sections = {n: float(np.mean([h["sections"][n] for h in last])) for n in history[-1]["sections"]}
     q_interp = {n: float(np.mean([h["interpolated"][n] for h in last])) for n in history[-1]["sections"]}
+    q_ports = {n: float(np.mean([h["port_flux"][n] for h in last])) for n in history[-1]["port_flux"]}
     fits = {}
     for n in history[-1]["pressure"]:
         fits[n] = {k: float(np.mean([h["pressure"][n][k] for h in last])) for k in ("gradient", "p_port")}
@@ -179,7 +184,7 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
         "time": sim.time, "steps": sim.steps, "wall_s": time.perf_counter() - wall, "steady": steady,
         "sections": q_sections, "sections_interpolated": q_interp, "flow_rate": float(np.mean(list(q_sections.values()))),
         "section_spread": float(np.ptp(list(q_sections.values())) / max(abs(np.mean(list(q_sections.values()))), 1e-300)),
-        "pressure": fits, "port_mass_rate": rates, "counts": counts,
+        "pressure": fits, "port_mass_rate": rates, "port_flow_rate": q_ports, "counts": counts,
         "fluid_change": (counts["fluid"] / case.info["n_fluid"] - 1.0) if counts else float("nan"),
         "history": [{"time": h["time"], "steps": h["steps"], "sections": h["sections"]} for h in history],
     }
@@ -243,6 +248,8 @@ def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 
                 "v_local_cubic_law": analytic.cubic_law_flow_rate(case.info["local_cubic_law_aperture"], gradient,
                                                                   rho, rho * nu) / e,
                 "e_hydraulic": e_h, "e_h_over_e_mech": e_h / case.info["mechanical_aperture"],
+                "q_ports_in": r["port_flow_rate"].get("left", float("nan")),
+                "q_ports_out": r["port_flow_rate"].get("right", float("nan")),
                 "section_spread": r["section_spread"], "fluid_change": r["fluid_change"], "dp_dx_sph": r["pressure"]["channel"]["gradient"],
                 "steady": r["steady"], "time": r["time"], "steps": r["steps"], "wall_s": r["wall_s"],
             })
@@ -291,7 +298,7 @@ def intersection_row(case, r, alpha, re, v_in, rho, mu) -> dict:
         "alpha_deg": alpha, "dx": case.info["dx"], "re": re, "v_in": v_in, "q_in_prescribed": 2 * q_prescribed,
         "q_in_sph": q_in, "q_out_sph": q_out, "balance": (q_out - q_in) / q_in,
     }
-    pm = r.get("port_mass_rate") or {}
+    pm = r.get("port_flow_rate") or {}
     if pm:
         pin, pout = pm["left"] + pm["down"], pm["right"] + pm["up"]
         row.update(q_in_ports=pin, q_out_ports=pout, balance_ports=(pout - pin) / pin if pin else float("nan"),
