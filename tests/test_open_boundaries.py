@@ -270,3 +270,15 @@ def test_port_validation():
 
     p = OpenPort.from_port(GeometryPort())
     assert p.width == pytest.approx(GAP) and np.allclose(p.tangent, [0, 1])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gradient", [0.001, 0.01])
+def test_parallel_plate_20_across(gradient):
+    """20 across (dx = 0.05 mm), the paper's 5 mm plates: within 2% of eq. 16, mass in = out within 1%
+    (a few minutes each on two cores)."""
+    result = validate_parallel_plate([gradient], log=None, n_across=20, length=5.0e-3, threads=2)
+    run = result["runs"][0]
+    assert run["steady_time_s"] is not None
+    assert run["rel_error"] < 0.02
+    assert run["mass_balance_rel"] < 0.01
