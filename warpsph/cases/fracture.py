@@ -346,7 +346,8 @@ def varying_aperture_case(
 
 def _walled_lengths(alpha_deg, width, branch_length) -> dict:
     """Length [m] of each branch between its port and where both its walls begin (the
-    straight, walled part); the rotated right branch's lower wall starts further out."""
+    straight, walled part): the rotated right branch's lower wall starts further out, and the
+    down branch's right wall ends at y_low, where that wall meets it."""
     h = 0.5 * width
     E = h + branch_length
     out = {name: branch_length for name in ("left", "down", "up", "right")}
@@ -357,6 +358,8 @@ def _walled_lengths(alpha_deg, width, branch_length) -> dict:
         y_low = -h * (1.0 + math.sin(al)) / math.cos(al)
         start = max(float(np.dot([h, y_low], u)), float(np.dot([h, y_up], u)))
         out["right"] = E - start
+        # the down branch's right wall ends where the rotated branch's lower wall meets it
+        out["down"] = E + min(-h, y_low)
     return out
 
 
