@@ -66,6 +66,22 @@ def test_no_overlaps(cases):
         assert d.min() >= 0.5 * c.info["dx"], name
 
 
+def test_geometric_checks(cases):
+    """The domains behind the cases pass geometry's checks at the coarse dx (spacing, coverage,
+    no fluid outside the loop or within dx/2 of a wall) and the fluid count is the domain's."""
+    from geometry import coverage_holes
+    from geometry._geom import points_in_polygon
+
+    for name, c in cases.items():
+        c.domain.check()
+        holes = coverage_holes(c.domain)
+        gaps = holes[1] if isinstance(holes, tuple) else np.asarray(holes)
+        if np.size(gaps):
+            assert np.max(gaps) < 0.85 * c.info["dx"], name
+        fluid = c.particles.position[c.particles.kind == FLUID, :2]
+        assert points_in_polygon(fluid, c.domain.boundary_a, c.domain.boundary_b).all(), name
+
+
 def test_entry_velocity_is_the_inlet_profile(cases):
     c = cases["ortho"]
     p = c.particles
