@@ -44,9 +44,15 @@ def test_kinds_volumes_velocities(cases):
         assert set(np.unique(p.kind)) == {FLUID, WALL, ENTRY, EXIT}, name
         assert p.count(FLUID) == c.info["n_fluid"] == len(c.domain.fluid)
         assert p.count(WALL) == len(c.domain.walls)
-        assert p.count(ENTRY) == sum(len(q.layers) for q in c.domain.inlets)
-        assert p.count(EXIT) == sum(len(q.layers) for q in c.domain.outlets)
-        np.testing.assert_allclose(p.volume, dx * dx)
+        spec = c.open_boundaries
+        n_cols = {q.name: round(q.width / dx) for q in spec.ports}
+        assert p.count(ENTRY) == sum(4 * n_cols[q.name] for q in spec.ports if q.kind == "inlet")
+        assert p.count(EXIT) == sum(4 * n_cols[q.name] for q in spec.ports if q.kind == "outlet")
+        np.testing.assert_allclose(p.volume[(p.kind == FLUID) | (p.kind == WALL)], dx * dx)
+        for q in spec.ports:   # each port layer column carries exactly its share of the width
+            s, t = q.coords(p.position)
+            sel = ((p.kind == ENTRY) | (p.kind == EXIT)) & (np.abs(s) < 4 * dx) & (t > 0) & (t < q.width)
+            assert p.volume[sel].sum() == pytest.approx(4 * dx * q.width, rel=1e-9), (name, q.name)
         assert not p.wall_velocity[p.kind == WALL].any()
         assert not p.velocity[(p.kind == FLUID) | (p.kind == EXIT)].any()
         assert c.params.numerics.wall_layers == c.domain.n_layers == 4

@@ -183,10 +183,18 @@ def case_from_domain(
     params = resolve(fluid, numerics, scales, body_force=body_force)
     spec = OpenBoundaries(open_ports, dx, n_layers)
 
-    # particles: fluid, port layers (geometry's, checked for spacing), walls
+    # particles: fluid, port layers, walls. The port layers are OpenBoundaries' own layout:
+    # round(width/dx) columns spread evenly over the segment, each particle's volume
+    # dx * width / n_columns, so the layers carry exactly rho0 u width per unit time. (The
+    # geometry's layers continue the fluid lattice and leave up to ~1 dx empty beside each
+    # wall where the port is not a whole number of dx wide or not lattice-aligned: at
+    # a = 1e-4 m and 8 across, 4 columns over 5.9 dx, an inflow deficit of a third.)
     pos, kind, vel = [domain.fluid.points], [np.full(len(domain.fluid), FLUID)], [np.zeros((len(domain.fluid), 3))]
+    vols = [domain.fluid.volume]
     for port, op in zip(domain.ports, open_ports):
-        pts = port.layers.points
+        pts = spec.layer_positions(op)
+        n_lat = max(1, round(op.width / dx))
+        vols.append(np.full(len(pts), dx * op.width / n_lat))
         v = np.zeros((len(pts), 3))
         if op.velocity is not None:
             _, t = op.coords(pts)
@@ -201,7 +209,8 @@ def case_from_domain(
     vel.append(np.zeros((len(domain.walls), 3)))
     position, kinds, velocity = np.vstack(pos), np.concatenate(kind), np.vstack(vel)
     wall_velocity = np.where((kinds == ENTRY)[:, None], velocity, 0.0)
-    volume = np.concatenate([domain.fluid.volume, *[p.layers.volume for p in domain.ports], domain.walls.volume])
+    vols.append(domain.walls.volume)
+    volume = np.concatenate(vols)
     particles = ParticleArrays(position=position, kind=kinds, volume=volume, velocity=velocity,
                                wall_velocity=wall_velocity)
     spec.check(position, kinds, params.support_radius)
@@ -212,7 +221,8 @@ def case_from_domain(
     for port, op in zip(domain.ports, open_ports):
         ports_info.append({
             "name": port.name, "kind": port.kind, "p0": port.p0.tolist(), "p1": port.p1.tolist(),
-            "direction": port.direction.tolist(), "width": port.width, "layers": len(port.layers),
+            "direction": port.direction.tolist(), "width": port.width,
+            "layers": int(spec.layers_of(op) * max(1, round(op.width / dx))),
             "velocity": op.velocity.description if op.velocity is not None else "from fluid",
             "mean_velocity": means.get(port.name), "pressure": op.pressure,
         })
