@@ -121,9 +121,11 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
     ``sections_interpolated``) and the pressure fitted (:func:`pressure_fits`); ``port_flow_rate``
     is the flow rate through each port from its layer particles
     (:func:`warpsph.analysis.open_validation.port_mass_fluxes` / rho0, averaged like the sections),
-    ``port_mass_rate`` the mass that crossed each port over the second half of the samples / (rho0 time). With t_end, the run stops early once the mean section flow rate
-    changed by less than ``steady_tol`` (relative) over each of the last two chunks (after at
-    least a third of t_end). The result averages the last ``average`` samples (default: a
+    ``port_mass_rate`` the mass that crossed each port over the second half of the samples / (rho0 time).
+    With t_end, the run stops early (``steady``) once the mean section flow rate averaged over
+    the last max(3, samples/6) samples differs by less than ``steady_tol`` (relative) from its
+    average over as many samples before (after at least half of t_end; windows because single
+    samples scatter by several per cent at coarse dx). The result averages the last ``average`` samples (default: a
     quarter of them, at least 3).
     """
     from ..simulation import Simulation
@@ -158,9 +160,11 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
             if log:
                 log(f"  t = {sim.time:.4g} s, step {sim.steps}: q = "
                     + ", ".join(f"{n} {v:.4e}" for n, v in q.items()))
-            if n_steps is None and len(history) >= 3 and sim.time > t_end / 3:
-                m = [abs(np.mean(list(h["sections"].values()))) for h in history[-3:]]
-                if m[-1] > 0 and max(abs(m[-1] - m[-2]), abs(m[-2] - m[-3])) < steady_tol * m[-1]:
+            win = max(3, samples // 6)
+            if n_steps is None and len(history) >= 2 * win and sim.time > t_end / 2:
+                m = [abs(np.mean(list(h["sections"].values()))) for h in history[-2 * win:]]
+                now, before = np.mean(m[win:]), np.mean(m[:win])
+                if now > 0 and abs(now - before) < steady_tol * now:
                     steady = True
                     break
         counts = sim.boundaries.counts() if sim.boundaries else {}
