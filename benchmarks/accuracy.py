@@ -33,6 +33,8 @@ def main(argv=None) -> int:
     p.add_argument("--schemes", nargs="+", default=["default", "paper"])
     p.add_argument("--precision", nargs="+", default=["fp32"])
     p.add_argument("--length", type=float, default=0.3e-3, help="periodic strip length [m]")
+    p.add_argument("--morris-regularisation", type=float, default=None,
+                   help="eta^2/h^2 of Morris's viscous term (default 0.01, Morris et al.)")
     p.add_argument("--no-record", action="store_true", help="print only; do not append to results.md")
     args = p.parse_args(argv)
 
@@ -42,8 +44,10 @@ def main(argv=None) -> int:
             for precision in args.precision:
                 for n in args.across:
                     t0 = time.perf_counter()
+                    extra = {} if args.morris_regularisation is None else {
+                        "morris_regularisation": args.morris_regularisation}
                     r = validate_channel(case, n_across=n, scheme=scheme, precision=precision, length=args.length,
-                                         log=None)
+                                         log=None, **extra)
                     errors = {p["label"]: p["l2_rel_error"] for p in r["profiles"]}
                     rows.append((case, scheme, precision, n, r["particles"], r["steps"], errors,
                                  time.perf_counter() - t0))
@@ -52,8 +56,9 @@ def main(argv=None) -> int:
                           + f"  ({r['steps']} steps, {time.perf_counter() - t0:.0f} s)", flush=True)
 
     labels = ["0.0225", "0.045", "0.1125", "steady"]
+    eta = 0.01 if args.morris_regularisation is None else args.morris_regularisation
     lines = ["Relative L2 error of the SPH profile against the series (periodic strip of "
-             f"{args.length * 1e3:g} mm, x-independent flow):", "",
+             f"{args.length * 1e3:g} mm, x-independent flow; Morris eta^2 = {eta:g} h^2):", "",
              "| case | scheme | precision | across | particles | steps | " + " | ".join(f"t = {l}" for l in labels)
              + " | wall s |", "|" + "---|" * (7 + len(labels))]
     for case, scheme, precision, n, npart, steps, errors, wall in rows:
