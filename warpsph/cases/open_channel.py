@@ -11,8 +11,8 @@ Driving (``driving``):
 * "body-force": the hydraulic gradient as the body force g dh/dx; both layers take their
   velocity from the neighbouring fluid and hold the same pressure (0): no flow rate is
   prescribed, it comes out of the momentum balance (the cubic-law check is not circular).
-* "pressure": no body force; the entry layers hold p = rho g dh/dx length and the exit layers
-  p = 0, velocities from the fluid (the drop acts across the fluid between the segments; the
+* "pressure": no body force; the entry layers hold p = rho g dh/dx (length + depth/2) and the
+  exit layers p = 0, velocities from the fluid (the drop acts across the fluid between the segments; the
   SPH pressure jump at the layer interfaces makes this approximate: reported, not a target).
 * "velocity": the entry layers carry a prescribed profile (``inlet_profile``; default the
   cubic-law parabola) and the exit layers p = 0: flow-rate driving, as for fractures.
@@ -165,7 +165,10 @@ def parallel_plate(gradient: float, n_across: int = 40, aperture: float = 1.0e-3
     if driving == "body-force":
         kw = dict(body_force=force, inlet_pressure=0.0, outlet_pressure=0.0)
     elif driving == "pressure":
-        dp = density * g * gradient * length
+        # imposed over the fluid plus half a layer depth at each end (measured at 10 and 20 across:
+        # L alone gives -9%, L + depth (the layers' centres) +10%, L + depth/2 0.2% and 1.2%)
+        layers = NumericsParams(dx=dx, **{k: kwargs[k] for k in ("h_factor", "kernel") if k in kwargs}).wall_layers
+        dp = density * g * gradient * (length + 0.5 * layers * dx)
         kw = dict(body_force=0.0, inlet_pressure=dp, outlet_pressure=0.0)
     else:
         profile = InletProfile.poiseuille(mean_velocity=v_mean) if inlet_profile is None else inlet_profile
