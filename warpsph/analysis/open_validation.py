@@ -257,7 +257,7 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
                 break
         run["steady_time_s"] = detector.steady_time
         run["steady"] = detector.steady
-        run["last_relative_change"] = detector.last_change
+        run["last_relative_change"] = detector.last_change if math.isfinite(detector.last_change) else None
         run["mean_velocity_sph"] = u_mean
         run["rel_error"] = abs(u_mean - v_cubic) / v_cubic
         t_end = sim.time
