@@ -1,0 +1,71 @@
+"""Open-boundary validations: Couette/Poiseuille with entry/exit layers, and the parallel-plate
+cubic law at the paper's seven hydraulic gradients.
+
+The gradients up to 0.01 run at the paper's resolution (40 across the 1 mm aperture,
+dx = 0.025 mm); the high ones cost far more steps (the acoustic limit with c0 ~ 10 u_max), so
+they run coarser (``--coarse-across``, default 10) and are labelled so. Results are appended to
+benchmarks/results.md, the JSON of every run to benchmarks/validation/.
+
+    python benchmarks/open_boundaries.py                 # everything (~1 h on 2 cores)
+    python benchmarks/open_boundaries.py --skip-channels --gradients 0.001 0.01
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from common import append_results  # noqa: E402
+
+PAPER_GRADIENTS = (0.0005, 0.001, 0.005, 0.01, 0.05, 0.1, 0.5)
+
+
+def main(argv=None) -> int:
+    import warpsph  # noqa: F401
+    from warpsph.analysis.open_validation import format_parallel_plate, validate_open_channel, validate_parallel_plate
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--gradients", type=float, nargs="+", default=list(PAPER_GRADIENTS))
+    p.add_argument("--across", type=int, default=40, help="resolution for gradients <= --fine-limit")
+    p.add_argument("--coarse-across", type=int, default=10, help="resolution for the high gradients")
+    p.add_argument("--fine-limit", type=float, default=0.01)
+    p.add_argument("--skip-channels", action="store_true")
+    p.add_argument("--no-record", action="store_true")
+    args = p.parse_args(argv)
+    out = HERE / "validation"
+    out.mkdir(exist_ok=True)
+    sections = []
+    if not args.skip_channels:
+        lines = ["| case | across | t = 0.0225 | t = 0.045 | t = 0.1125 | steady | steps | wall s |",
+                 "|---|---|---|---|---|---|---|---|"]
+        for name in ("poiseuille-open", "couette-open"):
+            t0 = time.perf_counter()
+            r = validate_open_channel(name, n_across=args.across, json_path=out / f"{name}.json", log=None)
+            errs = [f"{q['l2_rel_error']:.3%}" for q in r["profiles"]]
+            lines.append(f"| {name} | {args.across} | " + " | ".join(errs) + f" | {r['steps']} | {time.perf_counter() - t0:.0f} |")
+            print(lines[-1], flush=True)
+        sections.append("Couette and Poiseuille with entry/exit layers (no periodicity), relative L2 error "
+                        "against Morris et al.'s series:\n\n" + "\n".join(lines))
+    fine = [g for g in args.gradients if g <= args.fine_limit]
+    coarse = [g for g in args.gradients if g > args.fine_limit]
+    for label, gradients, across in (("paper resolution", fine, args.across), ("coarse", coarse, args.coarse_across)):
+        if not gradients:
+            continue
+        r = validate_parallel_plate(gradients, n_across=across, json_path=out / f"parallel_plate_{across}.json")
+        table = format_parallel_plate(r)
+        print(table, flush=True)
+        sections.append(f"Parallel plates, 5 mm x 1 mm, {across} across ({label}), body force g dh/dx, "
+                        f"no prescribed flow rate:\n\n```\n{table}\n```")
+    if not args.no_record:
+        append_results("Open boundaries: Couette/Poiseuille with entry/exit layers, parallel-plate cubic law",
+                       "\n\n".join(sections))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
