@@ -90,12 +90,19 @@ def _run_validation(args) -> int:
 
 
 def _plot(args, result) -> None:
+    """PNG beside the JSON (or in the working folder): profiles (Fig. 2) or mean velocity vs Re (Fig. 4)."""
     from pathlib import Path
 
+    from .analysis.validation import plot_ready
     from .io import plots
 
-    base = Path(args.json_path).with_suffix("") if args.json_path else Path(f"{args.case}")
+    base = Path(args.json_path).with_suffix("") if args.json_path else Path(args.case)
     if result.get("profiles"):
         out = base.with_name(base.name + "_profiles.png")
-        plots.plot_profiles(out, result["profiles"], title=f"{args.case} ({result.get('scheme', '')})")
+        plots.plot_profiles(out, plot_ready(result["profiles"]), title=f"{args.case} ({result.get('scheme', '')})")
+        print(f"wrote {out}")
+    runs = [dict(r, label=args.case) for r in result.get("runs", []) if r.get("rel_error") is not None]
+    if runs:
+        out = base.with_name(base.name + "_mean_velocity.png")
+        plots.plot_mean_velocity_vs_re(out, runs, title=args.case, logx=True, logy=True)
         print(f"wrote {out}")

@@ -116,9 +116,11 @@ def validate_channel(
             y, u = sim.profile()
             u_exact = case.exact(y, t_exact)
             l2, linf = relative_errors(u, u_exact)
+            y_curve = np.linspace(0.0, case.info["gap"], 101)  # the analytic curve wall to wall, for plots
             result["profiles"].append({"t": t_run, "label": label, "t_exact": None if math.isinf(t_exact) else t_exact,
                                        "y": y.tolist(), "u_sph": u.tolist(), "u_exact": u_exact.tolist(),
-                                       "l2_rel_error": l2, "linf_rel_error": linf})
+                                       "l2_rel_error": l2, "linf_rel_error": linf,
+                                       "y_curve": y_curve.tolist(), "u_exact_curve": case.exact(y_curve, t_exact).tolist()})
             result.update(steps=sim.steps, dt=sim.solver.last_dt, wall_time_s=time.perf_counter() - start,
                           compute_time_s=compute_time,
                           particle_steps_per_s=sim.n_particles * sim.steps / max(compute_time, 1e-12))
@@ -138,6 +140,19 @@ def validate_channel(
     finally:
         if sim is not None:
             sim.close()
+
+
+def plot_ready(profiles: list[dict]) -> list[dict]:
+    """Profiles as ``io.plots.plot_profiles`` takes them, with the analytic curve wall to wall."""
+    out = []
+    for p in profiles:
+        q = dict(p)
+        if "u_exact_curve" in p:
+            q["u_exact"], q["y_exact"] = p["u_exact_curve"], p["y_curve"]
+        if p.get("label") == "steady":
+            q["t"] = math.inf  # plotted as "steady", as the paper's t = infinity
+        out.append(q)
+    return out
 
 
 def format_table(result: dict) -> str:
