@@ -50,7 +50,8 @@ def git_revision() -> str:
 def append_results(title: str, body: str) -> None:
     """Append a dated section to benchmarks/results.md."""
     stamp = datetime.datetime.now().strftime("%Y-%m-%d %H:%M")
-    header = f"\n## {title}\n\n{stamp} · revision {git_revision()} · {machine()}\n\n"
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
+    header = f"\n## {title}\n\n{stamp} · revision {git_revision()} · {machine()} · load average at the end {load}\n\n"
     with RESULTS.open("a") as f:
         if RESULTS.stat().st_size == 0:
             f.write("# Benchmark results\n\nAppended by the scripts in `benchmarks/`; newest last.\n")
