@@ -308,12 +308,17 @@ def test_fp32_against_reference():
         assert e < 1e-4, (k, errs)
 
 
-def test_chunked_launches_match_single_thread():
+def test_chunked_launches_match_single_thread(monkeypatch):
     """threads=2 splits every launch into two offset chunks; per-particle results must be
     bitwise those of one chunk (no reduction order is involved)."""
+    import warpsph.launcher
+
+    # chunk even this small case (the launcher keeps small launches on one thread by default)
+    monkeypatch.setattr(warpsph.launcher, "MIN_PARTICLES_PER_CHUNK", 1)
     a = Setup("strain", "extrapolated", threads=1, seed=7)
     b = Setup("strain", "extrapolated", threads=2, seed=7)
     assert b.solver.launcher.n_chunks == 2
+    assert all(len(launch.commands) == 2 for launch in b.solver.launch_rates_n)
     ra, rb = a.run(), b.run()
     for k in ("v", "drho_rate", "accel", "strain", "interactions"):
         np.testing.assert_array_equal(ra[k], rb[k], err_msg=k)

@@ -7,12 +7,16 @@ import warpsph
 
 
 @pytest.mark.parametrize("scheme", ["default", "paper"])
-def test_threads_bitwise_identical(scheme):
+def test_threads_bitwise_identical(scheme, monkeypatch):
+    import warpsph.launcher
+
+    # chunk even this small case (small launches stay on one thread by default)
+    monkeypatch.setattr(warpsph.launcher, "MIN_PARTICLES_PER_CHUNK", 1)
     case = warpsph.poiseuille(n_across=10, scheme=scheme)
     states = []
     for threads in (1, 2, 3):
         sim = warpsph.Simulation(case, threads=threads)
-        assert sim.solver.launcher.threads == threads
+        assert all(len(launch.commands) == threads for launch in sim.solver.launch_rates_n)
         for _ in range(40):
             sim.step()
         states.append({name: getattr(sim.state, name).numpy().copy() for name in ("x", "v", "drho", "pressure")})

@@ -27,12 +27,21 @@ def default_threads(device: str) -> int:
     return max(1, min(os.cpu_count() or 1, 8))
 
 
+#: below this many particles per chunk, handing a chunk to another thread (~50 us of wake-up
+#: and locking per launch) costs more than it saves (benchmarks/results.md: 2 threads ran the
+#: 560-particle case at 0.6x of one thread, the 7040-particle case at 1.7x)
+MIN_PARTICLES_PER_CHUNK = 2048
+
+
 class RecordedLaunch:
-    """One kernel over [0, n) split into chunks; ``args(offset, chunk)`` gives each chunk's inputs."""
+    """One kernel over [0, n) split into chunks; ``args(offset, chunk)`` gives each chunk's inputs.
+
+    Chunk c always writes reduction slot c; fewer chunks than threads are used when n is small."""
 
     def __init__(self, kernel, n: int, n_chunks: int, args, device: str, pool):
         self.kernel = kernel
         self.pool = pool
+        n_chunks = max(1, min(n_chunks, n // MIN_PARTICLES_PER_CHUNK))
         bounds = [n * c // n_chunks for c in range(n_chunks + 1)]
         self.commands = []
         for c in range(n_chunks):

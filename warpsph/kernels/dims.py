@@ -11,6 +11,9 @@ from types import SimpleNamespace
 
 import warp as wp
 
+# forward kernels only: no adjoints to generate or compile
+wp.set_module_options({"enable_backward": False})
+
 SCALARS = {"fp32": wp.float32, "fp64": wp.float64}
 
 

@@ -26,6 +26,9 @@ from types import SimpleNamespace
 
 import warp as wp
 
+# forward kernels only: no adjoints to generate or compile
+wp.set_module_options({"enable_backward": False})
+
 from ..kinds import FLUID, INACTIVE, WALL
 from . import continuity, dims, eos, momentum, smoothing, structs, viscosity, walls
 

@@ -12,6 +12,9 @@ from types import SimpleNamespace
 
 import warp as wp
 
+# forward kernels only: no adjoints to generate or compile
+wp.set_module_options({"enable_backward": False})
+
 #: support radius in units of h
 SUPPORT_FACTOR = {"gaussian": 3.0, "cubic_spline": 2.0, "wendland_c2": 2.0}
 

@@ -6,6 +6,9 @@ from types import SimpleNamespace
 
 import warp as wp
 
+# forward kernels only: no adjoints to generate or compile
+wp.set_module_options({"enable_backward": False})
+
 from . import dims
 
 
