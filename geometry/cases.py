@@ -63,15 +63,18 @@ def orthogonal_intersection(width: float = 0.5e-3, branch_length: float = 1e-3, 
 def asymmetric_intersection(alpha_deg: float, width: float = 0.5e-3, branch_length: float = 1e-3,
                             dx: float = 2.5e-5, n_layers: int = 4,
                             support_dx: float = SUPPORT_RADIUS) -> FlowDomain:
-    """The orthogonal intersection with the RIGHT branch rotated by alpha_deg CLOCKWISE about the centre.
+    """The orthogonal intersection with the RIGHT branch rotated by alpha_deg CLOCKWISE about its mouth.
 
-    The right branch turns down, back toward the 'down' inlet, so its axis
-    is (cos a, -sin a) and the angle between it and the down branch is
-    90 - alpha: flow from both inlets must turn sharply to leave right, so
-    more of it leaves through 'up' (the paper's Fig. 10 at alpha = 45).
-    The outlet 'right' is perpendicular to the rotated axis, branch_length
-    beyond the centre square's half width.  alpha must leave the rotated
-    branch's lower wall meeting the down branch before the 'down' inlet.
+    The right branch keeps its opening on the junction square's right side
+    (x = w/2, y from -w/2 to +w/2) and turns down, back toward the 'down'
+    inlet: its axis is u = (cos a, -sin a) and its two walls are the lines
+    through the junction corners (w/2, -w/2) and (w/2, +w/2) along u, so
+    its normal (effective) aperture is w cos(alpha) (the paper, section 5.3:
+    the rotated branch's mean velocity falls with alpha "because of the
+    reducing effective aperture of this branch").  The outlet 'right' is
+    perpendicular to u, branch_length along the axis from the mouth centre
+    (w/2, 0), spanning the two walls.  alpha = 0 is the orthogonal cross;
+    w cos(alpha) must be at least 4 dx.
     """
     return _intersection(float(alpha_deg), width, branch_length, dx, n_layers,
                          f"asymmetric_intersection(alpha={alpha_deg:g})", support_dx)
@@ -85,21 +88,27 @@ def _intersection(alpha_deg, width, branch_length, dx, n_layers, name, support_d
         raise GeometryError(f"{name}: alpha must be in [0, 90) degrees, got {alpha_deg}")
     u = np.array([np.cos(al), -np.sin(al)])               # rotated right-branch axis
     nrm = np.array([np.sin(al), np.cos(al)])              # its left normal
-    y_up = h * (1.0 - np.sin(al)) / np.cos(al)             # upper wall meets x = h
-    y_low = -h * (1.0 + np.sin(al)) / np.cos(al)           # lower wall meets x = h
-    if alpha_deg == 0.0:
-        y_up, y_low = h, -h                                # exact for the symmetric cross
-    if y_low <= -E + 4 * dx:
+    e_right = width * np.cos(al)                          # its normal (effective) aperture
+    if e_right < 4 * dx * (1 - 1e-9):
         raise GeometryError(
-            f"{name}: the rotated right branch's lower wall meets the down branch at "
-            f"{fmt_xy((h, y_low))}, beyond the 'down' inlet at y = {-E:.3e} m: alpha is too large")
-    arm_lo, arm_hi = E * u - h * nrm, E * u + h * nrm
+            f"{name}: the rotated right branch's aperture w cos(alpha) = {e_right:.3e} m at alpha = "
+            f"{alpha_deg:g} deg is smaller than 4 dx = {4 * dx:.3e} m, at its mouth {fmt_xy((h, 0.0))}: "
+            f"alpha is too large")
+    # walls through the junction corners (h, -h) and (h, +h) along u; the outlet is
+    # perpendicular to u, branch_length along the axis from the mouth centre (h, 0)
+    end = np.array([h, 0.0]) + branch_length * u
+    arm_lo, arm_hi = end - 0.5 * e_right * nrm, end + 0.5 * e_right * nrm
+    if branch_length - h * np.sin(al) < 4 * dx:
+        raise GeometryError(
+            f"{name}: the rotated right branch's lower wall, from the junction corner {fmt_xy((h, -h))} "
+            f"to the outlet at {fmt_xy(arm_lo)}, is shorter than 4 dx along its axis: "
+            f"branch_length is too short for alpha = {alpha_deg:g} deg")
     if alpha_deg == 0.0:
         arm_lo, arm_hi = np.array([E, -h]), np.array([E, h])
     walls = [
         WallCurve.from_points([[-E, -h], [-h, -h], [-h, -E]], name="lower-left wall"),
-        WallCurve.from_points([[h, -E], [h, y_low], arm_lo], name="lower-right wall"),
-        WallCurve.from_points([arm_hi, [h, y_up], [h, E]], name="upper-right wall"),
+        WallCurve.from_points([[h, -E], [h, -h], arm_lo], name="lower-right wall"),
+        WallCurve.from_points([arm_hi, [h, h], [h, E]], name="upper-right wall"),
         WallCurve.from_points([[-h, E], [-h, h], [-E, h]], name="upper-left wall"),
     ]
     ports = [PortSpec((-E, h), (-E, -h), "inlet", "left"),

@@ -206,3 +206,12 @@ def test_write_table(tmp_path):
     assert json.loads(j.read_text())["rows"][1]["extra"] is True
     lines = c.read_text().splitlines()
     assert lines[0] == "a,v,extra" and len(lines) == 3
+
+
+def test_network_counterpart_rotated_branch():
+    """The rotated right branch has aperture w cos(alpha) over its axial length: less flow as alpha grows."""
+    shares = [fs.network_for_intersection(0.5e-3, 1e-3, {"left": 1e-3, "down": 1e-3}, alpha_deg=a).solve()
+              .outflow_shares()["right"] for a in (0, 30, 45, 60)]
+    assert shares[0] == pytest.approx(0.5) and shares[2] == pytest.approx(0.2888, abs=1e-3)
+    assert shares[0] > shares[1] > shares[2] > shares[3]
+    assert fs.right_branch_aperture(0.5e-3, 60) == pytest.approx(0.25e-3)

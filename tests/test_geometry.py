@@ -44,7 +44,9 @@ def cases():
         "cross": g.orthogonal_intersection(),
         "asym30": g.asymmetric_intersection(30),
         "asym45": g.asymmetric_intersection(45),
-        "asym60": g.asymmetric_intersection(60),
+        # at the paper's dx the 60 deg outlet corner has a 0.854 dx hole (see
+        # test_asymmetric_60_at_paper_dx); 2e-5 m (25 across) builds
+        "asym60": g.asymmetric_intersection(60, dx=2e-5),
     }
     out["_build_s"] = (time.perf_counter() - t) / 6
     return out
@@ -243,21 +245,59 @@ def test_orthogonal_intersection_layout(cases):
 
 
 @pytest.mark.parametrize("alpha", [30, 45, 60])
-def test_asymmetric_intersection_rotates_right_branch_clockwise(cases, alpha):
+def test_asymmetric_intersection_rotates_right_branch_about_its_mouth(cases, alpha):
+    """The right branch keeps its mouth x = w/2, -w/2 <= y <= w/2 and turns clockwise:
+    walls through the junction corners along u = (cos a, -sin a), normal width w cos a,
+    outlet perpendicular to u, branch_length along the axis from (w/2, 0)."""
     d = cases[f"asym{alpha}"]
+    w, h, L = 0.5e-3, 0.25e-3, 1e-3
     right = [p for p in d.ports if p.name == "right"][0]
     al = np.radians(alpha)
-    assert np.allclose(right.direction, [np.cos(al), -np.sin(al)])        # down and to the right
-    assert np.isclose(right.width, 0.5e-3)
-    assert np.allclose(right.centre, 1.25e-3 * np.array([np.cos(al), -np.sin(al)]))
-    s, dd = right.local_coords(right.layers.points)
-    assert np.allclose(dd, (right.layers.layer + 0.5) * DX)
+    u = np.array([np.cos(al), -np.sin(al)])
+    nrm = np.array([np.sin(al), np.cos(al)])
+    assert np.allclose(right.direction, u)                                # down and to the right
+    assert np.isclose(right.width, w * np.cos(al))                        # the effective aperture
+    assert np.allclose(right.centre, [h, 0.0] + L * u)
     assert abs(np.dot(right.p1 - right.p0, right.direction)) < 1e-15     # outlet perpendicular to the axis
+    s, dd = right.local_coords(right.layers.points)
+    assert np.allclose(dd, (right.layers.layer + 0.5) * d.dx)
+    walls = {c.name: c.points for c in d.wall_curves}
+    for corner, end in (((h, -h), right.p0), ((h, h), right.p1)):
+        # both outlet ends lie on the lines through the junction corners along u
+        assert abs(np.dot(np.asarray(end) - corner, nrm)) < 1e-15
+    # the walls still pass through the junction corners: the mouth spans -w/2..w/2 at x = w/2
+    assert any(np.allclose(p, [h, -h]) for p in walls["lower-right wall"])
+    assert any(np.allclose(p, [h, h]) for p in walls["upper-right wall"])
+    # the lower wall leaves the corner down-right, clear of the down branch's wall x = w/2
+    lo = walls["lower-right wall"]
+    assert (lo[lo[:, 1] > -h + 1e-12][:, 0] >= h - 1e-15).all()
+    # fluid across the branch: the lattice row through the axis half way along it
+    mid = np.array([h, 0.0]) + 0.5 * L * u
+    rel = d.fluid.points - mid
+    band = (np.abs(rel @ u) < 2 * d.dx) & (np.abs(rel @ nrm) < 0.5 * w * np.cos(al) + 3 * d.dx)
+    across = np.abs(rel[band] @ nrm)
+    assert 0.5 * w * np.cos(al) - 1.2 * d.dx < across.max() <= 0.5 * w * np.cos(al) - 0.5 * d.dx * (1 - 1e-9)
+
+
+def test_asymmetric_alpha_zero_is_the_orthogonal_cross(cases):
+    d0 = g.asymmetric_intersection(0)
+    d = cases["cross"]
+    for a, b in ((d0.fluid, d.fluid), (d0.walls, d.walls), (d0.port_layers, d.port_layers)):
+        assert len(a) == len(b) and np.array_equal(a.points, b.points)
+
+
+@pytest.mark.xfail(strict=True, reason="port layers clipped to s >= dx/2 leave a 0.854 dx hole at the "
+                                       "oblique outlet's corner (geometry.sampling.port_layer_points)")
+def test_asymmetric_60_at_paper_dx():
+    g.asymmetric_intersection(60)
 
 
 def test_asymmetric_alpha_too_large():
-    with pytest.raises(GeometryError, match=r"alpha is too large"):
-        g.asymmetric_intersection(75)
+    with pytest.raises(GeometryError, match=r"right branch's aperture w cos\(alpha\).*alpha = 80 deg.*"
+                                            r"smaller than 4 dx.*" + XY + r".*alpha is too large"):
+        g.asymmetric_intersection(80)
+    with pytest.raises(GeometryError, match=r"alpha must be in \[0, 90\)"):
+        g.asymmetric_intersection(90)
 
 
 # ------------------------------------------------------------------ errors

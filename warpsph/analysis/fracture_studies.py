@@ -201,14 +201,34 @@ def default_end_time(case) -> float:
 
 
 # --------------------------------------------------------------------------- network model
+def right_branch_aperture(width, alpha_deg=0.0) -> float:
+    """Normal (effective) aperture [m] of the rotated right branch: w cos(alpha) (its walls
+    leave the junction corners (w/2, -w/2) and (w/2, w/2) along (cos a, -sin a))."""
+    return float(width * math.cos(math.radians(alpha_deg)))
+
+
 def network_for_intersection(width, branch_length, inflows, rho=analytic.RHO_WATER, mu=analytic.MU_WATER,
-                             g=analytic.G):
-    """The cubic-law counterpart of an intersection: four branches of aperture ``width`` and
-    length from the centre to the port (width/2 + branch_length: the outlet of the rotated
-    branch is that far from the centre too), inflows [m^2/s] at the inlet ends, p = 0 at
-    'right' and 'up'. The model has no angle: it gives the same split for every alpha."""
-    length = 0.5 * width + branch_length
-    return analytic.intersection_network(width, length, inflows, rho=rho, mu=mu, g=g)
+                             g=analytic.G, alpha_deg=0.0):
+    """The cubic-law counterpart of an intersection, inflows [m^2/s] at the inlet ends, p = 0
+    at 'right' and 'up'.
+
+    'left', 'down', 'up': aperture ``width``, length from the centre to the port
+    (width/2 + branch_length). 'right' runs from the centre to the junction square's right side
+    (node 'right_mouth', aperture ``width``, length width/2: branch 'right_junction') and then
+    along the rotated branch (aperture width cos(alpha), its axial length branch_length:
+    branch 'right'). alpha = 0 is the symmetric cross (equal split); with the e^3 conductance
+    the rotated branch takes less as alpha grows."""
+    h = 0.5 * width
+    net = analytic.FractureNetwork(rho=rho, mu=mu, g=g)
+    for arm in ("left", "down", "up"):
+        net.add_branch(arm, "center", arm, width, h + branch_length)
+    net.add_branch("right_junction", "center", "right_mouth", width, h)
+    net.add_branch("right", "right_mouth", "right", right_branch_aperture(width, alpha_deg), branch_length)
+    for arm, q in dict(inflows).items():
+        net.set_inflow(arm, q)
+    for arm in ("right", "up"):
+        net.set_pressure(arm, 0.0)
+    return net
 
 
 # --------------------------------------------------------------------------- studies
@@ -285,7 +305,12 @@ def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100)
                     f"{len(case.particles)} particles")
             r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
                          n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
-            rows.append(intersection_row(case, r, alpha, re, v_in, rho, mu))
+            row = intersection_row(case, r, alpha, re, v_in, rho, mu)
+            rows.append(row)
+            if log:
+                log(f"  share right/up: SPH {row['share_right_sph']:.3f}/{row['share_up_sph']:.3f}, "
+                    f"network {row['share_right_network']:.3f}/{row['share_up_network']:.3f}; "
+                    f"balance {row['balance']:+.3f}")
     return rows
 
 
@@ -296,7 +321,10 @@ def intersection_row(case, r, alpha, re, v_in, rho, mu) -> dict:
     q_in = q["left"] + q["down"]
     q_out = q["right"] + q["up"]
     q_prescribed = v_in * width
-    net = network_for_intersection(width, bl, {"left": q_prescribed, "down": q_prescribed}, rho, mu).solve()
+    alpha = float(case.info.get("alpha_deg", alpha) or 0.0)
+    e_b = {"left": width, "down": width, "up": width, "right": right_branch_aperture(width, alpha)}
+    net = network_for_intersection(width, bl, {"left": q_prescribed, "down": q_prescribed}, rho, mu,
+                                   alpha_deg=alpha).solve()
     shares_net = net.outflow_shares()
     row = {
         "alpha_deg": alpha, "dx": case.info["dx"], "re": re, "v_in": v_in, "q_in_prescribed": 2 * q_prescribed,
@@ -307,15 +335,17 @@ def intersection_row(case, r, alpha, re, v_in, rho, mu) -> dict:
         pin, pout = pm["left"] + pm["down"], pm["right"] + pm["up"]
         row.update(q_in_ports=pin, q_out_ports=pout, balance_ports=(pout - pin) / pin if pin else float("nan"),
                    share_right_ports=pm["right"] / pout if pout else float("nan"))
+    row["e_right"] = e_b["right"]
     for b in ("right", "up"):
-        row[f"v_{b}_sph"] = q[b] / width
+        # mean velocity across the branch's normal aperture
+        row[f"v_{b}_sph"] = q[b] / e_b[b]
         row[f"share_{b}_sph"] = q[b] / q_out
         row[f"share_{b}_network"] = shares_net[b]
-        row[f"v_{b}_network"] = net.branch_outflow(b) / width
+        row[f"v_{b}_network"] = net.branch_outflow(b) / e_b[b]
     for b in ("left", "down", "right", "up"):
         grad = r["pressure"][b]["gradient"]
         row[f"dpds_{b}_sph"] = grad
-        row[f"dpds_{b}_network"] = -12.0 * mu * abs(net.flow[b]) / width ** 3
+        row[f"dpds_{b}_network"] = -12.0 * mu * abs(net.flow[b]) / e_b[b] ** 3
         row[f"e_h_{b}"] = (12.0 * mu * abs(q[b]) / abs(grad)) ** (1.0 / 3.0) if grad < 0 else float("nan")
     for b in ("left", "down"):
         row[f"p_{b}_sph"] = r["pressure"][b]["p_port"]
