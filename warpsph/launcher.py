@@ -27,10 +27,10 @@ def default_threads(device: str) -> int:
     return max(1, min(os.cpu_count() or 1, 8))
 
 
-#: below this many particles per chunk, handing a chunk to another thread (~50 us of wake-up
-#: and locking per launch) costs more than it saves (benchmarks/results.md: 2 threads ran the
-#: 560-particle case at 0.6x of one thread, the 7040-particle case at 1.7x)
-MIN_PARTICLES_PER_CHUNK = 2048
+#: below this many particles per chunk, handing a chunk to another thread (tens of microseconds
+#: of wake-up and locking per launch) costs more than it saves: measured on 2 cores, two chunks
+#: ran 560 particles at 0.84x of one, 1920 at 1.2-1.35x, 7040 at 1.4-1.6x
+MIN_PARTICLES_PER_CHUNK = 768
 
 
 class RecordedLaunch:
