@@ -371,6 +371,34 @@ def write_table(rows: list[dict], out_dir, name: str, meta: dict | None = None) 
     return jpath, cpath
 
 
+def plot_study(rows: list[dict], study: str, out_dir) -> list[Path]:
+    """PNG figures of a study beside its tables: mean velocity against Re with the cubic law
+    (varying aperture: one series per a, the paper's Fig. 4/6 reading; intersections: each
+    outflow branch beside the network model, Figs. 6 and 9)."""
+    from ..io import plots
+
+    out = Path(out_dir)
+    written = []
+    if study == "varying-aperture":
+        series = [{"re": r["re_sph"], "mean_velocity_sph": r["v_sph"], "mean_velocity_cubic_law": r["v_cubic_law"],
+                   "label": f"a = {r['a'] * 1e3:g} mm"} for r in rows]
+        path = out / "varying_aperture_mean_velocity.png"
+        plots.plot_mean_velocity_vs_re(path, series, title="varying aperture (eq. 17): SPH vs cubic law",
+                                       logx=True, logy=True)
+        written.append(path)
+    else:
+        for alpha in sorted({r["alpha_deg"] for r in rows}):
+            sel = [r for r in rows if r["alpha_deg"] == alpha]
+            series = [{"re": r["re"], "mean_velocity_sph": r[f"v_{b}_sph"],
+                       "mean_velocity_cubic_law": r[f"v_{b}_network"], "label": f"{b} branch"}
+                      for r in sel for b in ("right", "up")]
+            path = out / f"intersection_{alpha:g}deg_mean_velocity.png"
+            plots.plot_mean_velocity_vs_re(path, series, title=f"intersection, alpha = {alpha:g} deg: SPH vs network",
+                                           logx=True, logy=True)
+            written.append(path)
+    return written
+
+
 def _plain(v):
     if isinstance(v, (np.floating, np.integer, np.bool_)):
         return v.item()
@@ -391,6 +419,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scheme", default="default")
     ap.add_argument("--device", default="cpu")
     ap.add_argument("--threads", type=int)
+    ap.add_argument("--plot", action="store_true", help="also write the mean-velocity figures (PNG)")
     args = ap.parse_args(argv)
     common = dict(dx=args.dx, t_end=args.t_end, n_steps=args.steps, samples=args.samples, device=args.device,
                   threads=args.threads, scheme=args.scheme)
@@ -405,6 +434,9 @@ def main(argv=None) -> int:
             "dx": args.dx, "scheme": args.scheme, "device": args.device}
     j, c = write_table(rows, args.out, name, meta)
     print(f"wrote {j} and {c}")
+    if args.plot:
+        for path in plot_study(rows, args.study, args.out):
+            print(f"wrote {path}")
     return 0
 
 
