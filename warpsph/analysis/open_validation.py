@@ -26,7 +26,7 @@ import traceback
 import numpy as np
 
 from . import analytic
-from .validation import relative_errors, sample_times, write_json_atomic
+from .validation import validate_channel, write_json_atomic
 
 #: the paper's gradients dh/dx (section 4.2; "seven sets", six listed, 0.005 completes them)
 PAPER_GRADIENTS = (0.0005, 0.001, 0.005, 0.01, 0.05, 0.1, 0.5)
@@ -119,76 +119,21 @@ def _counts(sim) -> dict:
 
 
 # -- Couette / Poiseuille with open ends ---------------------------------------------------------
-def validate_open_channel(case_name: str, n_across: int = 40, scheme: str = "default", precision: str = "fp32",
-                          device: str = "cpu", end_time: float | None = None, threads: int | None = None,
-                          json_path=None, log=print, **case_kwargs) -> dict:
-    """``couette-open`` / ``poiseuille-open``: as :func:`~warpsph.analysis.validation.validate_channel`,
-    with open entry/exit layers; adds the particle counts and port mass fluxes at each profile."""
+def validate_open_channel(case_name: str, n_across: int = 40, **kwargs) -> dict:
+    """``couette-open`` / ``poiseuille-open``: :func:`~warpsph.analysis.validation.validate_channel`
+    with entry/exit layers instead of periodicity; records the particle counts, the port mass
+    fluxes and the mass crossed through each port at each profile."""
     from .. import cases
-    from ..errors import ParameterError
-    from ..simulation import Simulation
+
+    def monitor(sim):
+        counts = _counts(sim)
+        at_profile = {"particle_counts": counts, "mass_flux": port_mass_fluxes(sim),
+                      "mass_crossed": sim.boundaries.mass_crossed_by_port()}
+        return at_profile, {"created": sim.boundaries.created, "removed": sim.boundaries.removed,
+                            "active": counts["active"]}
 
     builders = {"poiseuille-open": cases.poiseuille_open, "couette-open": cases.couette_open}
-    if case_name not in builders:
-        raise ParameterError(f"unknown validation case {case_name!r}; choose one of {sorted(builders)}")
-    if end_time is not None and not (isinstance(end_time, (int, float)) and end_time > 0 and math.isfinite(end_time)):
-        raise ParameterError(f"end time must be positive, got {end_time!r}")
-    result = {"case": case_name, "scheme": scheme, "precision": precision, "device": device, "particles": 0,
-              "steps": 0, "wall_time_s": 0.0, "particle_steps_per_s": 0.0, "dt": None, "profiles": [],
-              "particle_counts": [], "complete": False}
-
-    def save():
-        if json_path is not None:
-            write_json_atomic(json_path, result)
-
-    start = time.perf_counter()
-    sim = None
-    try:
-        case = builders[case_name](n_across=n_across, scheme=scheme, precision=precision, **case_kwargs)
-        result["n_across"] = n_across
-        result["parameters"] = case.params.as_dict()
-        result["info"] = case.info
-        schedule = sample_times(case_name.replace("-open", ""), case, end_time)
-        sim = Simulation(case, device=device, threads=threads)
-        result["particles"] = sim.n_particles
-        result["capacity"] = sim.model.capacity
-        result["particle_counts"].append(_counts(sim))
-        save()
-        compute_time = 0.0
-        for label, t_run, t_exact in schedule:
-            t0 = time.perf_counter()
-            sim.advance_to(t_run)
-            compute_time += time.perf_counter() - t0
-            y, u = sim.profile()
-            u_exact = case.exact(y, t_exact)
-            l2, linf = relative_errors(u, u_exact)
-            counts = _counts(sim)
-            result["particle_counts"].append(counts)
-            result["profiles"].append({"t": t_run, "label": label, "t_exact": None if math.isinf(t_exact) else t_exact,
-                                       "y": y.tolist(), "u_sph": u.tolist(), "u_exact": u_exact.tolist(),
-                                       "l2_rel_error": l2, "linf_rel_error": linf,
-                                       "mass_flux": port_mass_fluxes(sim),
-                                       "mass_crossed": sim.boundaries.mass_crossed_by_port()})
-            result.update(steps=sim.steps, dt=sim.solver.last_dt, wall_time_s=time.perf_counter() - start,
-                          compute_time_s=compute_time, created=sim.boundaries.created, removed=sim.boundaries.removed,
-                          particle_steps_per_s=sim.n_particles * sim.steps / max(compute_time, 1e-12))
-            if log:
-                log(f"  t = {t_run:<9.4g} ({label:>7})  L2 = {l2:8.4%}  Linf = {linf:8.4%}  steps = {sim.steps}  "
-                    f"active = {counts['active']} (created {sim.boundaries.created}, removed {sim.boundaries.removed})")
-            save()
-        result["complete"] = True
-        save()
-        return result
-    except BaseException as exc:
-        result["error"] = f"{type(exc).__name__}: {exc}"
-        result["wall_time_s"] = time.perf_counter() - start
-        if not isinstance(exc, (KeyboardInterrupt, ParameterError)):
-            result["traceback"] = traceback.format_exc(limit=5)
-        save()
-        raise
-    finally:
-        if sim is not None:
-            sim.close()
+    return validate_channel(case_name, n_across=n_across, builders=builders, monitor=monitor, **kwargs)
 
 
 # -- the parallel-plate model --------------------------------------------------------------------

@@ -71,20 +71,28 @@ def validate_channel(
     threads: int | None = None,
     json_path=None,
     log=print,
+    builders: dict | None = None,
+    monitor=None,
     **case_kwargs,
 ) -> dict:
-    """Run the periodic Couette or Poiseuille case and compare profiles with the series.
+    """Run the Couette or Poiseuille case and compare profiles with the series.
 
     Returns {"case", "scheme", "particles", "steps", "wall_time_s", "particle_steps_per_s",
     "dt", "profiles": [{"t", "label", "y", "u_sph", "u_exact", "l2_rel_error",
     "linf_rel_error"}], ...}; with ``json_path`` the same dict is (re)written after each
     profile and on error (then with "error").
+
+    builders: case name -> builder (default: the periodic "poiseuille" and "couette"); the
+    series is chosen by the name without a "-open" suffix. monitor(sim) -> (per-profile dict,
+    run-level dict): extra quantities recorded at the start and at each profile (e.g. the
+    open boundaries' particle counts and port fluxes); the run-level dict updates the result.
     """
     from .. import cases
     from ..params import ParameterError
     from ..simulation import Simulation
 
-    builders = {"poiseuille": cases.poiseuille, "couette": cases.couette}
+    if builders is None:
+        builders = {"poiseuille": cases.poiseuille, "couette": cases.couette}
     if case_name not in builders:
         raise ParameterError(f"unknown validation case {case_name!r}; choose one of {sorted(builders)}")
     if end_time is not None and not (isinstance(end_time, (int, float)) and end_time > 0 and math.isfinite(end_time)):
@@ -103,10 +111,16 @@ def validate_channel(
         case = builders[case_name](n_across=n_across, scheme=scheme, precision=precision, **case_kwargs)
         result["n_across"] = n_across
         result["parameters"] = case.params.as_dict()
-        schedule = sample_times(case_name, case, end_time)
+        result["info"] = case.info
+        schedule = sample_times(case_name.removesuffix("-open"), case, end_time)
         sim = Simulation(case, device=device, threads=threads)
         result["particles"] = sim.n_particles
+        result["capacity"] = sim.model.capacity
         result["threads"] = sim.solver.launcher.threads
+        if monitor is not None:
+            first, overall = monitor(sim)
+            result["initial"] = first
+            result.update(overall)
         save()
         compute_time = 0.0
         for label, t_run, t_exact in schedule:
@@ -121,11 +135,17 @@ def validate_channel(
                                        "y": y.tolist(), "u_sph": u.tolist(), "u_exact": u_exact.tolist(),
                                        "l2_rel_error": l2, "linf_rel_error": linf,
                                        "y_curve": y_curve.tolist(), "u_exact_curve": case.exact(y_curve, t_exact).tolist()})
+            extra = ""
+            if monitor is not None:
+                at_profile, overall = monitor(sim)
+                result["profiles"][-1].update(at_profile)
+                result.update(overall)
+                extra = "  " + " ".join(f"{k} = {v}" for k, v in overall.items() if isinstance(v, (int, float)))
             result.update(steps=sim.steps, dt=sim.solver.last_dt, wall_time_s=time.perf_counter() - start,
                           compute_time_s=compute_time,
                           particle_steps_per_s=sim.n_particles * sim.steps / max(compute_time, 1e-12))
             if log:
-                log(f"  t = {t_run:<9.4g} ({label:>7})  L2 = {l2:8.4%}  Linf = {linf:8.4%}  steps = {sim.steps}")
+                log(f"  t = {t_run:<9.4g} ({label:>7})  L2 = {l2:8.4%}  Linf = {linf:8.4%}  steps = {sim.steps}{extra}")
             save()
         result["complete"] = True
         save()
