@@ -16,7 +16,6 @@ import math
 import time as _time
 from collections import defaultdict
 
-import numpy as np
 import warp as wp
 
 from .errors import CapacityError

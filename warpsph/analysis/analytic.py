@@ -25,7 +25,7 @@ dimensionless, positive for flow in +x), so the equivalent body force is
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping
+
 
 import numpy as np
 

@@ -22,7 +22,7 @@ from . import passes
 @functools.lru_cache(maxsize=None)
 def build(config: passes.KernelConfig):
     k = passes.build(config)
-    scalar, vec3 = k.types.scalar, k.types.vec3
+    vec3 = k.types.vec3
     Params, image_point = k.Params, k.image_point
     n_images = 3 if config.periodic else 1
 

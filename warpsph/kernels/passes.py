@@ -61,7 +61,6 @@ def build(config: KernelConfig):
     pressure_pair = momentum.build(scalar)
     visc = viscosity.build(scalar, config.dim)
     repulsion_pair = walls.build(scalar)
-    n_images = 3 if config.periodic else 1
     zero = scalar(0.0)
 
     @wp.func
