@@ -13,10 +13,10 @@ Kernels (host side: ``warpsph.boundaries``):
 
 * :func:`set_layer_state` (before each rate evaluation): entry/exit velocities and densities,
   either prescribed (an inlet profile table over t, a prescribed pressure) or taken from the
-  neighbouring fluid (Shepard average of FLUID and WALL particles (velocity; FLUID only for the
-  density) around the point one ``sample_depth`` inside the domain at the same lateral
-  position, normal velocity component only, so a
-  column of layer particles moves as one and stays a column).
+  neighbouring fluid (a weighted linear fit over FLUID particles around the point one
+  ``sample_depth`` inside the domain at the same lateral position: linear in t for the density
+  and at outlets; at inlets linear in t and s and evaluated on the segment, s = 0; normal
+  velocity component only, so a column of layer particles moves as one and stays a column).
 * :func:`transitions` (after the corrector, one launch over all slots): ENTRY with s >= 0
   becomes FLUID and asks for a replacement; FLUID with s >= 0 at an outlet becomes EXIT;
   EXIT with s >= depth becomes INACTIVE (its slot is pushed on the free-slot stack); EXIT
@@ -162,6 +162,10 @@ def build(config: passes.KernelConfig):
             rv1 = vec3()
             rd0 = zero
             rd1 = zero
+            a_s = zero
+            a_ts = zero
+            a_ss = zero
+            rv2 = vec3()
             for j in wp.hash_grid_query(grid, q, P.query_radius):
                 if kind[j] != FLUID:
                     continue
@@ -178,6 +182,10 @@ def build(config: passes.KernelConfig):
                 rv1 += (w * dt) * v[j]
                 rd0 += w * drho[j]
                 rd1 += w * dt * drho[j]
+                a_s += w * ds
+                a_ts += w * dt * ds
+                a_ss += w * ds * ds
+                rv2 += (w * ds) * v[j]
             if s0 > scalar(1.0e-12):
                 det = s0 * s2 - s1 * s1
                 v_fit = rv0 / s0
@@ -185,6 +193,26 @@ def build(config: passes.KernelConfig):
                 if det > scalar(1.0e-6) * s0 * s0:
                     v_fit = (s2 * rv0 - s1 * rv1) / det
                     d_fit = (s2 * rd0 - s1 * rd1) / det
+                # Inlets: the velocity is fitted linearly along the flow too (u = c0 + c1 dt + c2 ds)
+                # and taken on the segment (ds = -sample_depth/dx), not one sample depth inside.
+                # Where the walls diverge behind the inlet (a fracture throat at the port), the
+                # fluid one dx inside moves slower than at the throat (the section is wider); a
+                # copy of that velocity fed the domain at a deficit (4% per pass at 8 across),
+                # the deficit made a suction at the inlet and the inflow fell further -- at 10
+                # across in the eq. 17 fracture it reversed. On the segment the fit carries the
+                # velocity with which the fluid leaves the port. Exact for a linear field; it agrees
+                # with the lateral-only fit where the flow does not change along d (straight channels).
+                # Outlets keep the zero-gradient copy (fluid crossing them is converted whatever
+                # the layer's speed; extrapolated there, the exit layers ran ahead of the fluid).
+                if port_type[b] == INLET:
+                    m00 = s2 * a_ss - a_ts * a_ts
+                    m01 = s1 * a_ss - a_ts * a_s
+                    m02 = s1 * a_ts - s2 * a_s
+                    det3 = s0 * m00 - s1 * m01 + a_s * m02
+                    if det3 > scalar(1.0e-6) * s0 * s0 * s0:
+                        c0 = (m00 * rv0 - s1 * (a_ss * rv1 - a_ts * rv2) + a_s * (a_ts * rv1 - s2 * rv2)) / det3
+                        c2 = (s0 * (s2 * rv2 - a_ts * rv1) - s1 * (s1 * rv2 - a_s * rv1) + m02 * rv0) / det3
+                        v_fit = c0 - (sample_depth * inv_dx) * c2
                 if vmode == VELOCITY_FROM_FLUID:
                     v[i] = wp.dot(v_fit, d_b) * d_b
                 if dmode == DENSITY_FROM_FLUID:
