@@ -182,12 +182,18 @@ def lattice_points(lo, hi, dx: float, origin) -> np.ndarray:
 
 
 def port_layer_points(p0, p1, outward, dx: float, n_layers: int, origin) -> tuple[np.ndarray, np.ndarray]:
-    """Entry/exit lattice beyond a port segment p0->p1 [m].
+    """Entry/exit layers beyond a port segment p0->p1 [m].
 
-    Layer k lies at (k+1/2) dx along ``outward`` (away from the fluid); along
+    Layer k lies at (k+1/2) dx along ``outward`` (away from the fluid).  Along
     the segment the positions continue the fluid lattice (its projection on
-    the segment), clipped to s in [dx/2, width - dx/2] so they stay clear of
-    the side walls.  Returns (points (P, 2), layer (P,)).
+    the segment) when that puts the end columns exactly dx/2 from the ends
+    (a port aligned with the lattice and a whole number of dx wide: flat
+    plates, the orthogonal cross).  Otherwise (an oblique port, or one whose
+    ends are off the lattice phase) the clipped lattice projection would leave
+    up to ~1.5 dx empty beside the walls' dummies, so the columns are spread
+    evenly instead: n = ceil(width/dx) columns at s = (i + 1/2) width/n, which
+    joins the wall layers beside the port without a hole at any angle.
+    Returns (points (P, 2), layer (P,)).
     """
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     w = float(np.linalg.norm(p1 - p0))
@@ -197,6 +203,11 @@ def port_layer_points(p0, p1, outward, dx: float, n_layers: int, origin) -> tupl
     s = base + dx * np.arange(-1, int(np.ceil(w / dx)) + 2)
     tol = 0.5 * dx * CLEARANCE_RTOL
     s = s[(s >= 0.5 * dx - tol) & (s <= w - 0.5 * dx + tol)]
+    axis_aligned = min(abs(t[0]), abs(t[1])) <= 1e-12
+    ends_ok = len(s) > 0 and abs(s[0] - 0.5 * dx) <= 1e-6 * dx and abs(s[-1] - (w - 0.5 * dx)) <= 1e-6 * dx
+    if not (axis_aligned and ends_ok):
+        n = max(1, int(np.ceil(w / dx - 1e-9)))
+        s = (np.arange(n) + 0.5) * (w / n)
     d = (np.arange(n_layers) + 0.5) * dx
     S, D = np.meshgrid(s, d, indexing="xy")                          # rows = layers
     pts = p0 + S.ravel()[:, None] * t + D.ravel()[:, None] * np.asarray(outward, float)

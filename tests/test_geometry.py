@@ -44,8 +44,6 @@ def cases():
         "cross": g.orthogonal_intersection(),
         "asym30": g.asymmetric_intersection(30),
         "asym45": g.asymmetric_intersection(45),
-        # at the paper's dx the 60 deg outlet corner has a 0.854 dx hole (see
-        # test_asymmetric_60_at_paper_dx); 2e-5 m (25 across) builds
         "asym60": g.asymmetric_intersection(60, dx=2e-5),
     }
     out["_build_s"] = (time.perf_counter() - t) / 6
@@ -286,10 +284,24 @@ def test_asymmetric_alpha_zero_is_the_orthogonal_cross(cases):
         assert len(a) == len(b) and np.array_equal(a.points, b.points)
 
 
-@pytest.mark.xfail(strict=True, reason="port layers clipped to s >= dx/2 leave a 0.854 dx hole at the "
-                                       "oblique outlet's corner (geometry.sampling.port_layer_points)")
 def test_asymmetric_60_at_paper_dx():
-    g.asymmetric_intersection(60)
+    g.asymmetric_intersection(60)           # was a 0.854 dx hole at the oblique outlet's corner
+
+
+@pytest.mark.parametrize("dx", [2.5e-5, 5e-5])
+@pytest.mark.parametrize("alpha", [15, 30, 45, 50, 60])
+def test_oblique_port_layers_join_the_wall_layers(alpha, dx):
+    """The rotated outlet's layers are spread evenly across it (ceil(width/dx) columns at
+    (i + 1/2) width/n), so they meet the walls' dummies beside the port without a hole
+    (before: 0.935, 0.953, 0.854 dx at 15, 50, 60 deg, dx = 2.5e-5; limit 0.85 dx)."""
+    d = g.asymmetric_intersection(alpha, dx=dx)          # builds: check() passed
+    assert g.coverage_holes(d)[1].max() <= 0.75 * dx      # measured <= 0.70 dx
+    right = [p for p in d.ports if p.name == "right"][0]
+    s, dd = right.local_coords(right.layers.points)
+    n = int(np.ceil(right.width / dx - 1e-9))
+    assert np.bincount(right.layers.layer).tolist() == [n] * d.n_layers
+    assert np.allclose(np.sort(s[right.layers.layer == 0]), (np.arange(n) + 0.5) * right.width / n)
+    assert min_spacing(all_points(d)) >= 0.5 * dx * (1 - 1e-6)
 
 
 def test_asymmetric_alpha_too_large():
