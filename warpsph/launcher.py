@@ -17,6 +17,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import warp as wp
 
+from . import fpenv
+
 
 def default_threads(device: str) -> int:
     if not str(device).startswith("cpu"):
@@ -71,7 +73,9 @@ class Launcher:
     def __init__(self, device: str, threads: int | None = None):
         self.device = device
         self.threads = default_threads(device) if threads is None else max(1, int(threads))
-        self.pool = (ThreadPoolExecutor(self.threads - 1, thread_name_prefix="warpsph")
+        # worker threads only run kernels: flush denormals there for good (see fpenv)
+        self.pool = (ThreadPoolExecutor(self.threads - 1, thread_name_prefix="warpsph",
+                                        initializer=fpenv.set_flush_to_zero)
                      if self.threads > 1 else None)
 
     @property

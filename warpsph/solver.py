@@ -18,6 +18,7 @@ from collections import defaultdict
 
 import warp as wp
 
+from . import fpenv
 from .errors import CapacityError
 from .kernels import integrate, neighbour_list, passes
 from .launcher import Launcher
@@ -238,7 +239,13 @@ class Solver:
         self._graphs = graphs
 
     def step(self, dt_max: float | None = None) -> float:
-        """Advance one step, no longer than ``dt_max`` [s] if given; returns the dt used [s]."""
+        """Advance one step, no longer than ``dt_max`` [s] if given; returns the dt used [s].
+
+        Denormals are flushed to zero on this thread while the step runs (``fpenv``)."""
+        with fpenv.flush_to_zero():
+            return self._step(dt_max)
+
+    def _step(self, dt_max: float | None) -> float:
         prof = self.profile
         if self._rebuild_needed:
             prof("grid_build", self._rebuild)
