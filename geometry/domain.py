@@ -5,8 +5,8 @@ straight port segments (inlets/outlets), plus optional closed obstacles.
 :func:`build_domain` chains the parts, orients the loop counter-clockwise
 (fluid on the left of every wall), resamples the walls at ~dx, extends every
 wall n_layers*dx beyond each port it touches (so entry/exit particles have
-walls beside them), and generates the fluid lattice, the dummy wall layers
-and the port layers.  :meth:`FlowDomain.check` validates the result.
+walls beside them), and generates the fluid (rows conforming to the walls
+plus the lattice), the dummy wall layers and the port layers.  :meth:`FlowDomain.check` validates the result.
 """
 from __future__ import annotations
 
@@ -19,8 +19,10 @@ from ._geom import (nearest_segment, perp_right, point_segment_distance, points_
                     segment_intersections, signed_area, unit)
 from .curves import WallCurve
 from .errors import GeometryError, fmt_xy
-from .sampling import (CLEARANCE_RTOL, ParticleSet, lattice_points, port_layer_points,
-                       thin_walls, wall_candidates)
+from ._geom import thin
+from .sampling import (CLEARANCE_RTOL, CONFORM_CLEAR, CONFORM_ROWS, CONFORM_THIN, ParticleSet,
+                       conforming_candidates, lattice_points, port_layer_points, thin_walls,
+                       wall_candidates)
 
 #: kernel support radius used by the coverage check [dx]
 SUPPORT_RADIUS = 3.3
@@ -98,7 +100,7 @@ class FlowDomain:
     """A 2D SPH flow domain.
 
     dx: particle spacing [m]
-    fluid: fluid lattice particles
+    fluid: fluid particles (the lattice plus near-wall rows conforming to non-aligned walls)
     walls: dummy wall particles, group = index into wall_curves
     wall_curves: resampled WallCurve objects, fluid on their left, extended
         n_layers*dx beyond the ports they touch (the lines the dummies back)
@@ -217,7 +219,7 @@ def build_domain(walls, ports, dx: float, n_layers: int = 4, name: str = "domain
     ports_out = [_make_port(spec, p0, p1, k, dx, n_layers, origin)
                  for k, (spec, p0, p1) in enumerate(port_specs)]
     ext_curves = _extend_walls(wall_objs, seq, ports_out, dx, n_layers)
-    fluid = _fill_fluid(seg_a, seg_b, seg_part, dx, origin)
+    fluid = _fill_fluid(seg_a, seg_b, seg_part, dx, origin, wall_objs)
     wall_ps = _wall_particles(ext_curves, seg_a, seg_b, ports_out, dx, n_layers)
     dom = FlowDomain(dx, fluid, wall_ps, ext_curves, ports_out, name,
                      seg_a, seg_b, seg_part, n_layers, float(support_dx))
@@ -318,20 +320,57 @@ def _extend_walls(walls, seq, ports, dx, n_layers):
     return out
 
 
-def _fill_fluid(seg_a, seg_b, seg_part, dx, origin) -> ParticleSet:
-    """Lattice points inside the boundary and at least dx/2 from every wall and port segment."""
+def _fill_fluid(seg_a, seg_b, seg_part, dx, origin, walls=()) -> ParticleSet:
+    """Fluid particles: near-wall rows conforming to the walls plus the lattice inside.
+
+    walls: the (un-extended, resampled) wall curves, fluid on their left.
+    Behind every wall piece that is not lattice-aligned, CONFORM_ROWS rows on
+    offset curves at (k+1/2) dx inside the wall (see
+    :func:`sampling.conforming_candidates`) are kept if they are inside the
+    loop and at least dx/2 from every wall and port segment, then thinned at
+    CONFORM_THIN dx.  The lattice points origin + (i+1/2, j+1/2) dx inside
+    the loop, at least dx/2 from every segment and at least CONFORM_CLEAR dx
+    from every conforming particle fill the rest.  Volumes: dx*dx on the
+    lattice, row spacing * dx on the conforming rows, then (only when there
+    are conforming rows) one factor so that they sum to the area of the loop.
+    """
     lo, hi = np.minimum(seg_a.min(0), seg_b.min(0)), np.maximum(seg_a.max(0), seg_b.max(0))
-    cand = lattice_points(lo, hi, dx, origin)
-    cand = cand[(cand >= lo).all(1) & (cand <= hi).all(1)]
-    cand = cand[points_in_polygon(cand, seg_a, seg_b)]
     clear = 0.5 * dx * (1 - CLEARANCE_RTOL)
     is_wall = seg_part >= 0
-    d, _, _ = nearest_segment(cand, seg_a[is_wall], seg_b[is_wall], clear)
-    keep = ~np.isfinite(d) | (d >= clear)
-    for a, b in zip(seg_a[~is_wall], seg_b[~is_wall]):      # ports: few long segments
-        dp, _ = point_segment_distance(cand, np.broadcast_to(a, cand.shape), np.broadcast_to(b, cand.shape))
-        keep &= dp >= clear
-    return ParticleSet.make(cand[keep], dx=dx)
+
+    def admissible(p):
+        ok = points_in_polygon(p, seg_a, seg_b)
+        d, _, _ = nearest_segment(p, seg_a[is_wall], seg_b[is_wall], clear)
+        ok &= ~np.isfinite(d) | (d >= clear)
+        for a, b in zip(seg_a[~is_wall], seg_b[~is_wall]):      # ports: few long segments
+            dp, _ = point_segment_distance(p, np.broadcast_to(a, p.shape), np.broadcast_to(b, p.shape))
+            ok &= dp >= clear
+        return ok
+
+    cand = lattice_points(lo, hi, dx, origin)
+    cand = cand[(cand >= lo).all(1) & (cand <= hi).all(1)]
+    cand = cand[admissible(cand)]
+    cp, crow, csp = [], [], []
+    for w in walls:
+        p, r, sp = conforming_candidates(w.points, w.closed, dx, CONFORM_ROWS, origin)
+        cp.append(p); crow.append(r); csp.append(sp)
+    cp = np.vstack(cp) if cp else np.zeros((0, 2))
+    if len(cp) == 0:
+        return ParticleSet.make(cand, dx=dx)
+    crow, csp = np.concatenate(crow), np.concatenate(csp)
+    ok = admissible(cp)
+    cp, crow, csp = cp[ok], crow[ok], csp[ok]
+    keep, _ = thin(cp, CONFORM_THIN * dx, crow)
+    cp, csp = cp[keep], csp[keep]
+    if len(cp):
+        dc, _ = cKDTree(cp).query(cand, distance_upper_bound=CONFORM_CLEAR * dx)
+        cand = cand[~(dc < CONFORM_CLEAR * dx)]
+    pts = np.vstack([cand, cp])
+    vol = np.concatenate([np.full(len(cand), dx * dx), csp * dx])
+    area = 0.5 * float(np.sum(seg_a[:, 0] * seg_b[:, 1] - seg_b[:, 0] * seg_a[:, 1]))
+    vol *= area / vol.sum()
+    n = len(pts)
+    return ParticleSet(pts, np.zeros((n, 2)), np.zeros(n, np.int64), vol, np.zeros(n, np.int64))
 
 
 def _in_port_boxes(points, ports, dx, depth_layers):

@@ -4,7 +4,9 @@ Conventions (2D, metres):
 
 * The wall line lies midway between the first fluid row and the first dummy
   row: fluid at distance >= dx/2 inside, dummy layer k at (k + 1/2) dx along
-  the outward normal (away from the fluid), k = 0 .. n_layers-1.
+  the outward normal (away from the fluid), k = 0 .. n_layers-1.  Behind walls
+  not aligned with the lattice the first CONFORM_ROWS fluid rows mirror the
+  dummies: offset curves at (k + 1/2) dx along the inward normal.
 * Wall curves are oriented with the fluid on their LEFT, so the outward
   normal of a segment with unit tangent t is the right-hand normal (t_y, -t_x).
 """
@@ -14,13 +16,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._geom import perp_right, thin, unit
+from ._geom import nearest_segment, perp_right, thin, unit
 from .curves import CORNER_DEG
 
 #: wall candidates closer than this [dx] are merged (corners)
 THIN_RADIUS = 0.65
 #: relative tolerance on the dx/2 clearances (lattice points exactly dx/2 away are kept)
 CLEARANCE_RTOL = 1e-9
+#: fluid rows placed on offset curves at (k+1/2) dx inside every wall not aligned with the lattice
+CONFORM_ROWS = 2
+#: conforming fluid candidates closer than this [dx] are merged (inner rows first)
+CONFORM_THIN = 0.65
+#: lattice points closer than this [dx] to a conforming fluid particle are dropped
+CONFORM_CLEAR = 0.65
 
 
 @dataclass(frozen=True)
@@ -31,7 +39,9 @@ class ParticleSet:
     normals: (N, 2) unit outward normal of the wall they back (walls); flow
         direction (ports); zeros for fluid
     layer: (N,) int, 0 = nearest the wall/segment, 1 next, ...; 0 for fluid
-    volume: (N,) area each particle represents [m^2] (dx*dx); mass = rho0 * volume
+    volume: (N,) area each particle represents [m^2]; mass = rho0 * volume.  dx*dx for
+        walls, ports and lattice fluid; conforming fluid rows: row spacing * dx, the fluid
+        then scaled so it sums to the domain's area (see domain._fill_fluid)
     group: (N,) int, index into FlowDomain.wall_curves / ports (0 for fluid)
     """
 
@@ -154,6 +164,70 @@ def _resample_offset(p: np.ndarray, n: np.ndarray, dx: float, cyclic: bool):
     out = np.column_stack([np.interp(st, s, q[:, 0]), np.interp(st, s, q[:, 1])])
     on = unit(np.column_stack([np.interp(st, s, qn[:, 0]), np.interp(st, s, qn[:, 1])]))
     return out, on
+
+
+def lattice_aligned(a: np.ndarray, b: np.ndarray, dx: float, origin, tol: float = 1e-6) -> np.ndarray:
+    """(S,) bool: segment a->b lies on a cell line of the lattice origin + (i+1/2, j+1/2) dx.
+
+    Such a wall (horizontal or vertical, at origin + i dx) already has its
+    first lattice row exactly dx/2 inside, as the flat-plate layout needs.
+    """
+    o = np.asarray(origin, float)
+    ra, rb = (a - o) / dx, (b - o) / dx
+    out = np.zeros(len(a), dtype=bool)
+    for ax in (0, 1):                                        # constant coordinate ax
+        same = np.abs(ra[:, ax] - rb[:, ax]) <= tol
+        on_line = np.abs(ra[:, ax] - np.round(ra[:, ax])) <= tol
+        out |= same & on_line
+    return out
+
+
+def conforming_candidates(nodes: np.ndarray, closed: bool, dx: float, n_rows: int, origin,
+                          corner_deg: float = CORNER_DEG):
+    """Near-wall fluid rows that follow one wall polyline (fluid on its left).
+
+    The mirror of :func:`wall_candidates`: row k is the offset of the wall at
+    (k+1/2) dx along the INWARD normal (segment mid-points offset, then per
+    smooth run resampled at even arc length ~dx).  Segments aligned with the
+    lattice (:func:`lattice_aligned`) get no rows: the lattice already
+    conforms there, so flat plates keep exactly their lattice layout.
+    Returns (points (C, 2), row (C,), spacing (C,) [m]: the arc length
+    between neighbours on the row).
+    """
+    v = np.vstack([nodes, nodes[:1]]) if closed else nodes
+    a, b = v[:-1], v[1:]
+    t = unit(b - a)
+    nrm_in = -perp_right(t)
+    mid = 0.5 * (a + b)
+    aligned = lattice_aligned(a, b, dx, origin)
+    i_out = np.arange(len(a)) if closed else np.arange(1, len(a))
+    i_in = i_out - 1
+    t_in, t_out = t[i_in], t[i_out]
+    turn = np.arctan2(t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0], (t_in * t_out).sum(1))
+    cuts = i_out[(np.abs(turn) > np.radians(corner_deg)) | (aligned[i_out] != aligned[i_in])]
+    pts, rows, sps = [], [], []
+    for seg_ids, cyclic in _smooth_pieces(len(a), cuts, closed):
+        if aligned[seg_ids[0]]:
+            continue
+        for k in range(n_rows):
+            rk = (k + 0.5) * dx
+            p, _ = _resample_offset(mid[seg_ids] + rk * nrm_in[seg_ids], nrm_in[seg_ids], dx, cyclic)
+            for _ in range(3):           # resampled chords cut corners: back to exactly rk from the wall
+                d, _, c = nearest_segment(p, a, b, rk + dx)
+                f = np.isfinite(d) & (d > 0)
+                p[f] = c[f] + (rk * (1 + 2 * CLEARANCE_RTOL)) * unit(p[f] - c[f])
+            if len(p) > 1:
+                step = np.linalg.norm(np.diff(np.vstack([p, p[:1]]) if cyclic else p, axis=0), axis=1)
+                sp = np.concatenate([step[:1], 0.5 * (step[:-1] + step[1:]), step[-1:]]) if not cyclic \
+                    else 0.5 * (step + np.roll(step, 1))
+                if not cyclic:                                  # row ends: half a step beyond the end point
+                    sp = sp[:len(p)]
+            else:
+                sp = np.full(len(p), dx)
+            pts.append(p); rows.append(np.full(len(p), k)); sps.append(sp)
+    if not pts:
+        return np.zeros((0, 2)), np.zeros(0, np.int64), np.zeros(0)
+    return np.vstack(pts), np.concatenate(rows), np.concatenate(sps)
 
 
 def thin_walls(points, normals, layer, group, dx):

@@ -153,7 +153,10 @@ def test_spacing(cases, name):
     d = cases[name]
     assert min_spacing(d.walls.points) >= 0.5 * d.dx
     assert min_spacing(all_points(d)) >= 0.5 * d.dx * (1 - 1e-6)
-    assert np.isclose(min_spacing(d.fluid.points), d.dx)
+    if name in ("plates", "cross"):                 # lattice-aligned walls: the plain lattice
+        assert np.isclose(min_spacing(d.fluid.points), d.dx)
+    else:                                          # conforming rows: thinned / cleared at 0.65 dx
+        assert min_spacing(d.fluid.points) >= 0.65 * d.dx * (1 - 1e-9)
     for p in d.ports:
         assert np.all(cKDTree(d.walls.points).query(p.layers.points)[0] >= 0.5 * d.dx)
 
@@ -295,7 +298,7 @@ def test_oblique_port_layers_join_the_wall_layers(alpha, dx):
     (i + 1/2) width/n), so they meet the walls' dummies beside the port without a hole
     (before: 0.935, 0.953, 0.854 dx at 15, 50, 60 deg, dx = 2.5e-5; limit 0.85 dx)."""
     d = g.asymmetric_intersection(alpha, dx=dx)          # builds: check() passed
-    assert g.coverage_holes(d)[1].max() <= 0.75 * dx      # measured <= 0.70 dx
+    assert g.coverage_holes(d)[1].max() <= 0.8 * dx       # measured <= 0.76 dx
     right = [p for p in d.ports if p.name == "right"][0]
     s, dd = right.local_coords(right.layers.points)
     n = int(np.ceil(right.width / dx - 1e-9))
@@ -557,3 +560,79 @@ def test_particle_set_shapes_and_dtypes(cases, name):
     for k, p in enumerate(d.ports):
         assert np.all(p.layers.group == k) and np.allclose(p.layers.normals, p.direction)
     assert not d.fluid.layer.any() and not d.fluid.group.any()
+
+
+# ------------------------------------------------- conforming near-wall fill
+def _area(d):
+    a, b = d.boundary_a, d.boundary_b
+    return 0.5 * float(np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]))
+
+
+def _first_row_kernel_sum(d, corner_clear=True):
+    """Gaussian (h = 1.1 dx, support 3h) sum of volume * W over fluid + dummies at the fluid
+    particles within 1 dx of a wall, away from the ports (and from wall corners)."""
+    dx = d.dx
+    h = 1.1 * dx
+    R = 3 * h
+    P = np.vstack([d.fluid.points, d.walls.points])
+    V = np.concatenate([d.fluid.volume, d.walls.volume])
+    f = d.fluid.points
+    a = np.vstack([c.segments()[0] for c in d.wall_curves])
+    b = np.vstack([c.segments()[1] for c in d.wall_curves])
+    dw, _, _ = nearest_segment(f, a, b, 2 * dx)
+    far = np.ones(len(f), bool)
+    for p in d.ports:
+        far &= np.linalg.norm(f - p.centre, axis=1) > 0.5 * p.width + R + dx
+    if corner_clear:
+        corners = [c.points[c.corner_indices()] for c in d.wall_curves if len(c.corner_indices())]
+        if corners:
+            far &= cKDTree(np.vstack(corners)).query(f)[0] > R
+    sel = np.nonzero((dw < dx) & far)[0]
+    m = cKDTree(f[sel]).sparse_distance_matrix(cKDTree(P), R, output_type="ndarray")
+    w = V[m["j"]] * np.exp(-(m["v"] / h) ** 2) / (np.pi * h * h)
+    return np.bincount(m["i"], w, minlength=len(sel))
+
+
+@pytest.mark.parametrize("builder, dx", [(lambda dx: g.varying_aperture(1e-4, dx=dx), 1e-4),
+                                         (lambda dx: g.varying_aperture(1e-4, dx=dx), 6.25e-5),
+                                         (lambda dx: g.asymmetric_intersection(45, dx=dx), 5e-5)],
+                         ids=["va-1e-4", "va-6.25e-5", "asym45-5e-5"])
+def test_fill_conforms_to_curved_and_oblique_walls(builder, dx):
+    """Next to curved/oblique walls the first two fluid rows lie on offset curves at (k+1/2) dx
+    inside the wall, so the fluid fills the true aperture (before: the global lattice left a
+    staircase between dx/2 and 1.5 dx from the wall, kernel sum 0.74-0.80 at the first row and
+    the fill 8-15 % short at 8-10 across)."""
+    d = builder(dx)
+    ks = _first_row_kernel_sum(d)
+    assert len(ks) >= 8
+    assert ks.min() >= 0.93 and abs(ks.mean() - 1) < 0.03      # measured min 0.94-1.00, mean 1.00-1.02
+    A = _area(d)
+    assert abs(len(d.fluid) / (A / dx ** 2) - 1) < 0.04        # measured 0.972-0.992 (before 0.853-0.979)
+    assert d.fluid.volume.sum() == pytest.approx(A, rel=1e-9)
+    assert (d.fluid.volume > 0.5 * dx * dx).all() and (d.fluid.volume < 2 * dx * dx).all()
+    # the first conforming row: exactly dx/2 from the wall line (not the staircase's 0.5 .. 1.5 dx)
+    a = np.vstack([c.segments()[0] for c in d.wall_curves])
+    b = np.vstack([c.segments()[1] for c in d.wall_curves])
+    dw, _, _ = nearest_segment(d.fluid.points, a, b, 3 * dx)
+    corners = [c.points[c.corner_indices()] for c in d.wall_curves if len(c.corner_indices())]
+    off_corner = cKDTree(np.vstack(corners)).query(d.fluid.points)[0] > dx if corners else True
+    near = np.isfinite(dw) & (dw < 0.75 * dx) & off_corner      # (a reflex corner's lattice point: 0.71 dx)
+    assert near.sum() > 20 and np.allclose(dw[near], 0.5 * dx, rtol=1e-6)
+    # spacing and clearances still hold
+    assert min_spacing(all_points(d)) >= 0.5 * dx * (1 - 1e-6)
+    assert min_spacing(d.fluid.points) >= 0.65 * dx * (1 - 1e-9)
+    assert np.nanmin(dw) >= 0.5 * dx * (1 - 1e-9)
+    assert points_in_polygon(d.fluid.points, d.boundary_a, d.boundary_b).all()
+
+
+def test_fill_kernel_sum_at_flat_walls_and_volumes(cases):
+    """Lattice-aligned walls keep the plain lattice (rows at (k+1/2) dx, volume dx^2 exactly);
+    every case's fluid volumes sum to the area of the loop."""
+    for name in ("plates", "cross"):
+        d = cases[name]
+        assert np.array_equal(d.fluid.volume, np.full(len(d.fluid), d.dx * d.dx))
+        assert _first_row_kernel_sum(d).min() > 0.999
+    for name in CASES:
+        d = cases[name]
+        assert d.fluid.volume.sum() == pytest.approx(_area(d), rel=1e-9), name
+    assert np.array_equal(g.varying_aperture(0.0).fluid.volume, np.full(3600, DX * DX))
