@@ -48,7 +48,13 @@ def test_kinds_volumes_velocities(cases):
         n_cols = {q.name: round(q.width / dx) for q in spec.ports}
         assert p.count(ENTRY) == sum(4 * n_cols[q.name] for q in spec.ports if q.kind == "inlet")
         assert p.count(EXIT) == sum(4 * n_cols[q.name] for q in spec.ports if q.kind == "outlet")
-        np.testing.assert_allclose(p.volume[(p.kind == FLUID) | (p.kind == WALL)], dx * dx)
+        np.testing.assert_allclose(p.volume[p.kind == WALL], dx * dx)
+        # fluid next to curved or oblique walls follows them (geometry's conforming rows) and
+        # carries its own volume; the fluid volumes sum to the domain's area
+        a, b = c.domain.boundary_a, c.domain.boundary_b
+        area = 0.5 * float(np.sum(a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]))
+        assert p.volume[p.kind == FLUID].sum() == pytest.approx(area, rel=1e-9), name
+        np.testing.assert_allclose(p.volume[p.kind == FLUID], c.domain.fluid.volume)
         for q in spec.ports:   # each port layer column carries exactly its share of the width
             s, t = q.coords(p.position)
             sel = ((p.kind == ENTRY) | (p.kind == EXIT)) & (np.abs(s) < 4 * dx) & (t > 0) & (t < q.width)

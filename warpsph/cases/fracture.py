@@ -4,10 +4,11 @@ Each builder makes a :class:`geometry.FlowDomain` with ``n_layers = NumericsPara
 (so a particle next to a wall or a port has a full support) and converts it with
 :func:`case_from_domain` into a :class:`~warpsph.cases.base.Case`:
 
-* particles: FLUID (the fluid lattice), WALL (the dummy layers, wall velocity zero), ENTRY
-  (the layers upstream of each inlet, moving at the inlet profile, which is also their
-  prescribed ``wall_velocity``) and EXIT (the layers downstream of each outlet, at rest);
-  every volume dx*dx (mass rho0 dx^2);
+* particles: FLUID (the fluid fill: lattice, plus wall-following rows next to curved or
+  oblique walls), WALL (the dummy layers, wall velocity zero), ENTRY (the layers upstream of
+  each inlet, moving at the inlet profile, which is also their prescribed ``wall_velocity``)
+  and EXIT (the layers downstream of each outlet, at rest); masses rho0 times the geometry's
+  volumes (dx^2 on the lattice and for dummies; the fluid volumes sum to the domain's area);
 * ``case.open_boundaries``: an :class:`~warpsph.boundaries.OpenBoundaries` holding one
   :class:`~warpsph.boundaries.OpenPort` per geometry port (same name, segment, direction),
   ``case.capacity``: the slots the runtime needs, ``case.domain``: the FlowDomain;
