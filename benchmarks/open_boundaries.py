@@ -13,6 +13,7 @@ benchmarks/results.md, the JSON of every run to benchmarks/validation/.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 from pathlib import Path
@@ -56,8 +57,14 @@ def main(argv=None) -> int:
     for label, gradients, across in (("paper resolution", fine, args.across), ("coarse", coarse, args.coarse_across)):
         if not gradients:
             continue
-        r = validate_parallel_plate(gradients, n_across=across, json_path=out / f"parallel_plate_{across}.json")
+        try:
+            r = validate_parallel_plate(gradients, n_across=across, json_path=out / f"parallel_plate_{across}.json")
+        except Exception as exc:  # keep what ran: the JSON holds the finished runs and the error
+            r = json.loads((out / f"parallel_plate_{across}.json").read_text())
+            r.setdefault("error", f"{type(exc).__name__}: {exc}")
         table = format_parallel_plate(r)
+        if r.get("error"):
+            table += f"\nstopped: {r['error']}"
         print(table, flush=True)
         sections.append(f"Parallel plates, 5 mm x 1 mm, {across} across ({label}), body force g dh/dx, "
                         f"no prescribed flow rate:\n\n```\n{table}\n```")
