@@ -221,3 +221,58 @@ def test_network_counterpart_rotated_branch():
     assert shares[0] == pytest.approx(0.5) and shares[2] == pytest.approx(0.2888, abs=1e-3)
     assert shares[0] > shares[1] > shares[2] > shares[3]
     assert fs.right_branch_aperture(0.5e-3, 60) == pytest.approx(0.25e-3)
+
+
+def test_intersection_sections_sit_mid_way_along_each_straight_branch(cases):
+    """The rotated right branch (docs/geometry.md): walls from the junction corners (w/2, -+w/2)
+    along u = (cos a, -sin a), outlet perpendicular to u at branch_length from the mouth centre
+    (w/2, 0). Each branch's section lies inside its fluid, perpendicular to its axis, spanning
+    its walls, half way along its straight part; the pressure-fit window stays inside it."""
+    from geometry._geom import points_in_polygon
+
+    for name in ("ortho", "asym30", "asym45", "asym60"):
+        c = cases[name]
+        w, bl, dx = c.info["width"], c.info["branch_length"], c.info["dx"]
+        al = np.radians(c.info["alpha_deg"])
+        h = 0.5 * w
+        u = np.array([np.cos(al), -np.sin(al)])
+        axes = {"left": (np.array([1.0, 0.0]), np.array([-h - bl, 0.0])),          # (axis, port centre)
+                "down": (np.array([0.0, 1.0]), np.array([0.0, -h - bl])),
+                "up": (np.array([0.0, 1.0]), np.array([0.0, h + bl])),
+                "right": (u, np.array([h, 0.0]) + bl * u)}
+        # straight part along each axis (right: from the mouth centre (w/2, 0), where its lower
+        # wall starts at (w/2) sin a; the others from the centre, walls from the corners at w/2)
+        straight = {"left": (-h - bl, -h), "down": (-h - bl, -h), "up": (h, h + bl), "right": (h * abs(np.sin(al)), bl)}
+        ports = {p.name: p for p in c.domain.ports}
+        fluid = c.particles.position[c.particles.kind == FLUID, :2]
+        for sec in c.info["sections"]:
+            b = sec["name"]
+            axis, pc = axes[b]
+            p0, p1, n = (np.asarray(sec[k]) for k in ("p0", "p1", "normal"))
+            assert ports[b].centre == pytest.approx(pc, abs=1e-12), (name, b)
+            # perpendicular to the axis, normal along it, spanning the branch's normal aperture
+            assert abs(np.dot(p1 - p0, axis)) < 1e-12 and abs(abs(np.dot(n, axis)) - 1.0) < 1e-12, (name, b)
+            assert np.linalg.norm(p1 - p0) == pytest.approx(w * np.cos(al) if b == "right" else w, rel=1e-9)
+            # half way along the straight part, in the branch's own axial coordinate
+            origin = np.array([h, 0.0]) if b == "right" else np.zeros(2)
+            s_lo, s_hi = straight[b]
+            s_mid = float(np.dot(0.5 * (p0 + p1) - origin, axis))
+            assert s_mid == pytest.approx(0.5 * (s_lo + s_hi), abs=1e-12), (name, b)
+            # inside the fluid: the section's interior lies inside the domain, and the fluid the
+            # slab (4 dx thick) collects is a full-width block of this branch only
+            pts = p0 + np.linspace(0.02, 0.98, 50)[:, None] * (p1 - p0)
+            assert points_in_polygon(pts, c.domain.boundary_a, c.domain.boundary_b).all(), (name, b)
+            length = np.linalg.norm(p1 - p0)
+            t = (fluid - p0) @ ((p1 - p0) / length)
+            s = (fluid - p0) @ n
+            slab = (np.abs(s) < 2 * dx) & (t > 0) & (t < length)
+            vol = c.particles.volume[c.particles.kind == FLUID][slab].sum()
+            assert vol == pytest.approx(4 * dx * length, rel=0.15), (name, b)   # 0.89-1.12 on the rotated branch
+            sa = (fluid[slab] - origin) @ axis
+            assert sa.min() > s_lo and sa.max() < s_hi, (name, b)
+            # the pressure fit (20-80 % of the straight length from the port) stays inside it
+            wl = c.info["walled_length"][b]
+            assert wl == pytest.approx(s_hi - s_lo, abs=1e-12), (name, b)
+            inward = np.array([0.2, 0.8]) * wl
+            s_fit = s_lo + inward if b in ("left", "down") else s_hi - inward     # ports at s_lo / s_hi
+            assert (s_fit > s_lo).all() and (s_fit < s_hi).all(), (name, b)

@@ -21,7 +21,8 @@ What is compared with what (no comparison holds by construction):
   gradient along each branch, as the hydraulic aperture it implies,
   e_h = (12 mu q_branch / |dp/ds|)^(1/3), vs the branch width, and (iii) the inlet pressures
   (the SPH fit extrapolated to the port vs the network's node pressure). The flow balance
-  (sum of outflows vs sum of inflows, both measured on cross-sections) must close within 1%.
+  (sum of outflows vs sum of inflows, both measured on cross-sections) is to close within 1%
+  (the rotated cases at Re 1 do not: the outlets drain the domain, docs/fracture_studies.md).
 """
 
 from __future__ import annotations
@@ -122,10 +123,14 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
     is the flow rate through each port from its layer particles
     (:func:`warpsph.analysis.open_validation.port_mass_fluxes` / rho0, averaged like the sections),
     ``port_mass_rate`` the mass that crossed each port over the second half of the samples / (rho0 time).
-    With t_end, the run stops early (``steady``) once the mean section flow rate averaged over
-    the last max(3, samples/6) samples differs by less than ``steady_tol`` (relative) from its
-    average over as many samples before (after at least half of t_end; windows because single
-    samples scatter by several per cent at coarse dx). The result averages the last ``average`` samples (default: a
+    With t_end, the run stops early (``steady``) once every section's flow rate averaged over
+    the last max(3, samples/6) samples differs by less than ``steady_tol`` times the mean
+    section flow rate from its average over as many samples before (after at least half of
+    t_end; windows because single samples scatter by several per cent at coarse dx).
+    ``port_mass_rate_window``: crossed mass over the averaging window / (rho0 time);
+    ``fluid_mass_rate`` / ``fluid_volume_rate``: least-squares slopes of the fluid mass / rho0
+    and volume [m^2/s] over the second half; ``history``: per sample the sections, layer
+    fluxes, crossed mass, fluid count, mass and volume. The result averages the last ``average`` samples (default: a
     quarter of them, at least 3).
     """
     from ..simulation import Simulation
@@ -154,17 +159,26 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
             fits = pressure_fits(frame, case)
             flux = open_validation.port_mass_fluxes(sim) if sim.boundaries else {}
             rho0 = case.params.fluid.density
+            mass = sim.model.mass.numpy().astype(np.float64)
+            fluid = frame["kind"] == 0
             history.append({"time": sim.time, "steps": sim.steps, "sections": q, "interpolated": q_interp,
                             "port_flux": {n: f / rho0 for n, f in flux.items()}, "pressure": fits,
-                            "mass_crossed": sim.boundaries.mass_crossed_by_port() if sim.boundaries else {}})
+                            "mass_crossed": sim.boundaries.mass_crossed_by_port() if sim.boundaries else {},
+                            "n_fluid": int(np.count_nonzero(fluid)), "fluid_mass": float(mass[fluid].sum()),
+                            "fluid_volume": float(volume[fluid].sum())})
             if log:
                 log(f"  t = {sim.time:.4g} s, step {sim.steps}: q = "
                     + ", ".join(f"{n} {v:.4e}" for n, v in q.items()))
             win = max(3, samples // 6)
             if n_steps is None and len(history) >= 2 * win and sim.time > t_end / 2:
-                m = [abs(np.mean(list(h["sections"].values()))) for h in history[-2 * win:]]
-                now, before = np.mean(m[win:]), np.mean(m[:win])
-                if now > 0 and abs(now - before) < steady_tol * now:
+                # every section on its own (the mean over all of them is dominated by the
+                # inlet sections, which carry the prescribed flow long before the outlet
+                # branches settle), relative to the mean section flow rate
+                names = list(history[-1]["sections"])
+                m = np.array([[h["sections"][n] for n in names] for h in history[-2 * win:]])
+                now, before = m[win:].mean(axis=0), m[:win].mean(axis=0)
+                scale = np.mean(np.abs(now))
+                if scale > 0 and np.max(np.abs(now - before)) < steady_tol * scale:
                     steady = True
                     break
         counts = sim.boundaries.counts() if sim.boundaries else {}
@@ -178,25 +192,50 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
     fits = {}
     for n in history[-1]["pressure"]:
         fits[n] = {k: float(np.mean([h["pressure"][n][k] for h in last])) for k in ("gradient", "p_port")}
-    rates = {}
+    rates, rates_window = {}, {}
+    rho0 = case.params.fluid.density
     if len(history) >= 2 and history[-1]["mass_crossed"]:
         h0, h1 = history[len(history) // 2], history[-1]        # the second half of the run
         dt = h1["time"] - h0["time"]
-        rho0 = case.params.fluid.density
         rates = {n: (h1["mass_crossed"][n] - h0["mass_crossed"][n]) / (rho0 * dt) for n in h1["mass_crossed"]}
+    # the averaging window itself (the sample before the last `average` to the last): the
+    # mass that crossed each port per unit time / rho0 [m^2/s]. Particles cross whole, so
+    # over a short window this is quantised (at dx = 5e-5, Re = 1: ~10 particles per inlet
+    # per sample); the fluid's mass and volume change are therefore least-squares slopes over
+    # the second half of the run (mass accumulating or draining vs a measuring error)
+    hw0 = history[max(0, len(history) - average - 1)]
+    hw1 = history[-1]
+    dtw = hw1["time"] - hw0["time"]
+    if dtw > 0 and hw1["mass_crossed"]:
+        rates_window = {n: (hw1["mass_crossed"][n] - hw0["mass_crossed"][n]) / (rho0 * dtw)
+                        for n in hw1["mass_crossed"]}
+    half = history[len(history) // 2:]
+    if len(half) >= 2:
+        tt = np.array([h["time"] for h in half])
+        fluid_mass_rate = float(np.polyfit(tt, [h["fluid_mass"] / rho0 for h in half], 1)[0])
+        fluid_volume_rate = float(np.polyfit(tt, [h["fluid_volume"] for h in half], 1)[0])
+    else:
+        fluid_mass_rate = fluid_volume_rate = float("nan")
     return {
         "time": sim.time, "steps": sim.steps, "wall_s": time.perf_counter() - wall, "steady": steady,
         "sections": q_sections, "sections_interpolated": q_interp, "flow_rate": float(np.mean(list(q_sections.values()))),
         "section_spread": float(np.ptp(list(q_sections.values())) / max(abs(np.mean(list(q_sections.values()))), 1e-300)),
-        "pressure": fits, "port_mass_rate": rates, "port_flow_rate": q_ports, "counts": counts,
+        "pressure": fits, "port_mass_rate": rates, "port_mass_rate_window": rates_window,
+        "fluid_mass_rate": fluid_mass_rate, "fluid_volume_rate": fluid_volume_rate,
+        "window": [hw0["time"], hw1["time"]], "port_flow_rate": q_ports, "counts": counts,
         "fluid_change": (counts["fluid"] / case.info["n_fluid"] - 1.0) if counts else float("nan"),
-        "history": [{"time": h["time"], "steps": h["steps"], "sections": h["sections"]} for h in history],
+        "history": [{"time": h["time"], "steps": h["steps"], "sections": h["sections"], "port_flux": h["port_flux"],
+                     "mass_crossed": h["mass_crossed"], "n_fluid": h["n_fluid"], "fluid_mass": h["fluid_mass"],
+                     "fluid_volume": h["fluid_volume"]} for h in history],
     }
 
 
 def default_end_time(case) -> float:
-    """Twice the start-up time of Poiseuille flow across the narrowest port (tol 1%)."""
-    e = min(p["width"] for p in case.info["ports"])
+    """Twice the start-up time of Poiseuille flow across the widest port (tol 1%): every
+    branch has to settle, and the widest one takes longest (with the narrowest port, the
+    rotated intersections' w cos(alpha) outlet, the 45 and 60 degree runs stopped at
+    0.07 s and 0.06 s, in the middle of the start-up oscillation of the 0.5 mm branches)."""
+    e = max(p["width"] for p in case.info["ports"])
     return 2.0 * analytic.steady_time("poiseuille", case.params.fluid.kinematic_viscosity, e, 1e-2)
 
 
@@ -306,6 +345,7 @@ def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100)
             r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
                          n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
             row = intersection_row(case, r, alpha, re, v_in, rho, mu)
+            row["history"] = r["history"]          # JSON only (write_table leaves lists out of the CSV)
             rows.append(row)
             if log:
                 log(f"  share right/up: SPH {row['share_right_sph']:.3f}/{row['share_up_sph']:.3f}, "
@@ -335,6 +375,16 @@ def intersection_row(case, r, alpha, re, v_in, rho, mu) -> dict:
         pin, pout = pm["left"] + pm["down"], pm["right"] + pm["up"]
         row.update(q_in_ports=pin, q_out_ports=pout, balance_ports=(pout - pin) / pin if pin else float("nan"),
                    share_right_ports=pm["right"] / pout if pout else float("nan"))
+    pw = r.get("port_mass_rate_window") or {}
+    if pw:
+        # crossed mass over the averaging window: inlets ENTRY->FLUID, outlets FLUID->EXIT,
+        # (out - in) / in (quantised: whole particles); the fluid's mass and volume slopes over
+        # the second half of the run / in (negative: the domain drains)
+        cin, cout = pw["left"] + pw["down"], pw["right"] + pw["up"]
+        row.update(q_in_crossed=cin, q_out_crossed=cout,
+                   balance_crossed=(cout - cin) / cin if cin else float("nan"),
+                   fluid_mass_rate_rel=r["fluid_mass_rate"] / cin if cin else float("nan"),
+                   fluid_volume_rate_rel=r["fluid_volume_rate"] / cin if cin else float("nan"))
     row["e_right"] = e_b["right"]
     for b in ("right", "up"):
         # mean velocity across the branch's normal aperture
@@ -362,12 +412,12 @@ def write_table(rows: list[dict], out_dir, name: str, meta: dict | None = None) 
     out.mkdir(parents=True, exist_ok=True)
     jpath, cpath = out / f"{name}.json", out / f"{name}.csv"
     jpath.write_text(json.dumps({"meta": meta or {}, "rows": rows}, indent=1, default=_plain))
-    keys = list(dict.fromkeys(k for r in rows for k in r))
+    keys = list(dict.fromkeys(k for r in rows for k, v in r.items() if not isinstance(v, (list, dict))))
     with cpath.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         for r in rows:
-            w.writerow({k: _plain(r.get(k, "")) for k in keys})
+            w.writerow({k: _plain(r.get(k, "")) for k in keys if not isinstance(r.get(k), (list, dict))})
     return jpath, cpath
 
 

@@ -356,27 +356,28 @@ def varying_aperture_case(
 
 
 def _walled_lengths(alpha_deg, width, branch_length) -> dict:
-    """Length [m] of each branch between its port and where both its walls begin (the
-    straight, walled part): the rotated right branch's lower wall starts further out, and the
-    down branch's right wall ends at y_low, where that wall meets it."""
-    h = 0.5 * width
-    E = h + branch_length
-    out = {name: branch_length for name in ("left", "down", "up", "right")}
+    """Length [m] of each branch's straight part, measured from its port inward: the part
+    where both its walls run parallel to its axis (the sections sit half way along it, the
+    pressure fits between 20 % and 80 % of it).
+
+    'left', 'down', 'up': ``branch_length`` (their walls run from the junction corners to the
+    port). 'right' (docs/geometry.md, the rotated branch): walls from the junction corners
+    (w/2, -w/2) and (w/2, +w/2) along u = (cos a, -sin a), outlet perpendicular to u at
+    ``branch_length`` from the mouth centre (w/2, 0). Along u from the mouth centre the corners
+    sit at s = +-(w/2) sin a, so both walls exist from s = (w/2) |sin a| to the outlet:
+    ``branch_length - (w/2) |sin a|``. The down branch's right wall ends at the corner
+    (w/2, -w/2), where the rotated lower wall starts, so 'down' keeps its full length."""
+    out = {name: float(branch_length) for name in ("left", "down", "up", "right")}
     if alpha_deg:
-        al = math.radians(alpha_deg)
-        u = np.array([math.cos(al), -math.sin(al)])
-        y_up = h * (1.0 - math.sin(al)) / math.cos(al)
-        y_low = -h * (1.0 + math.sin(al)) / math.cos(al)
-        start = max(float(np.dot([h, y_low], u)), float(np.dot([h, y_up], u)))
-        out["right"] = E - start
-        # the down branch's right wall ends where the rotated branch's lower wall meets it
-        out["down"] = E + min(-h, y_low)
+        out["right"] = float(branch_length - 0.5 * width * abs(math.sin(math.radians(alpha_deg))))
     return out
 
 
 def _intersection_sections(domain, walled):
-    """A cross-section across each branch, half way along its walled part; normal = the flow
-    direction of the port (into the domain at inlets, out of it at outlets)."""
+    """A cross-section across each branch, half way along its straight part (``walled``: its
+    length from the port), parallel to the port, so perpendicular to the branch axis and
+    spanning the branch's walls; normal = the flow direction of the port (into the domain at
+    inlets, out of it at outlets)."""
     out = []
     for port in domain.ports:
         centre = port.centre - port.outward * 0.5 * walled[port.name]
