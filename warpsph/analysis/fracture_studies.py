@@ -430,11 +430,13 @@ def plot_study(rows: list[dict], study: str, out_dir) -> list[Path]:
     out = Path(out_dir)
     written = []
     if study == "varying-aperture":
-        series = [{"re": r["re_sph"], "mean_velocity_sph": r["v_sph"], "mean_velocity_cubic_law": r["v_cubic_law"],
+        # x: the Re of the driving (the cubic law's at the gradient); against the SPH run's own
+        # Re = v e / nu every point would lie on v = Re nu / e by definition
+        series = [{"re": r["re_target"], "mean_velocity_sph": r["v_sph"], "mean_velocity_cubic_law": r["v_cubic_law"],
                    "label": f"a = {r['a'] * 1e3:g} mm"} for r in rows]
         path = out / "varying_aperture_mean_velocity.png"
         plots.plot_mean_velocity_vs_re(path, series, title="varying aperture (eq. 17): SPH vs cubic law",
-                                       logx=True, logy=True)
+                                       xlabel="Re of the driving gradient (cubic law)", logx=True, logy=True)
         written.append(path)
     else:
         for alpha in sorted({r["alpha_deg"] for r in rows}):
