@@ -194,7 +194,48 @@ def test_cli_estimate_only(capsys):
     assert rc == 0
 
 
+def test_capacity_error_diagnoses_compressing_fluid():
+    """A shortfall with the fluid far from weakly compressible says so (dh/dx = 0.5 at 10 across
+    ran out of slots only after it had gone unstable); the original message stays."""
+    case = _prescribed_case()
+    sim = Simulation(case, threads=1, capacity=len(case.particles))
+    try:
+        kind, x = sim.state.kind.numpy(), sim.state.x.numpy()
+        with pytest.raises(CapacityError, match=r"at attach: \d+, \+0\.0%.*sized for 1%") as calm:
+            e = int(np.flatnonzero((kind == ENTRY) & np.isclose(x[:, 0], -0.5 * DX))[0])
+            _move(sim, e, 0.01 * DX)
+            sim.boundaries.after_step(sim.solver, 0.0)
+        assert "needs at least" in str(calm.value) and "no longer weakly compressible" not in str(calm.value)
+        drho = sim.state.drho.numpy()
+        drho[kind == FLUID] = 0.1 * case.params.fluid.density
+        sim.state.drho.assign(drho)
+        kind, x = sim.state.kind.numpy(), sim.state.x.numpy()
+        e = int(np.flatnonzero((kind == ENTRY) & np.isclose(x[:, 0], -1.5 * DX))[0])
+        _move(sim, e, 1.01 * DX)
+        with pytest.raises(CapacityError, match=r"needs at least .*10\.00%.*no longer weakly compressible"):
+            sim.boundaries.after_step(sim.solver, 0.0)
+    finally:
+        sim.close()
+
+
 # -- steady state -----------------------------------------------------------------------------
+def test_steady_state_detector_noisy_plateau():
+    """A signal fluctuating by +-5% whose samples one window apart coincide (the dh/dx = 0.1 run at
+    10 across was declared steady at 0.233 s that way, 45% under the cubic law) is not steady."""
+    window = 0.1
+    det = SteadyStateDetector(window=window, rel_tol=1e-3, min_time=window)
+    for k in range(200):
+        t = k * window / 20
+        det.update(t, 1.0 + 0.05 * math.sin(2 * math.pi * k / 20))  # period = one window
+    assert not det.steady
+    assert det.last_change > 0.04 and det.window_spread() == pytest.approx(0.1, rel=0.05)
+    # a plateau with noise below rel_tol is steady at the first full window past min_time
+    det = SteadyStateDetector(window=window, rel_tol=1e-3, min_time=window)
+    for k in range(40):
+        det.update(k * window / 20, 1.0 + 2e-4 * math.sin(2 * math.pi * k / 7))
+    assert det.steady_time == pytest.approx(window)
+
+
 def test_steady_state_detector():
     tau = 0.1
     det = SteadyStateDetector(window=tau, rel_tol=1e-3)

@@ -363,6 +363,8 @@ class OpenBoundaryRuntime:
         counters[0] = len(free)
         self.counters = arr(counters, wp.int32)
         self.request_capacity = max(1, int(np.count_nonzero(kinds == ENTRY)))
+        self.initial_active = int(np.count_nonzero((kinds == FLUID) | (kinds == ENTRY) | (kinds == EXIT)))
+        self.density_variation = float(getattr(getattr(params, "numerics", None), "density_variation", 0.01))
         self.request_parent = wp.zeros(self.request_capacity, dtype=wp.int32, device=device)
         self.request_port = wp.zeros(self.request_capacity, dtype=wp.int32, device=device)
         self.mass_crossed = wp.zeros(self.n_ports, dtype=scalar, device=device)
@@ -407,7 +409,8 @@ class OpenBoundaryRuntime:
             raise CapacityError(
                 f"open boundaries: {int(c[2])} new entry particle(s) found no free slot at t = "
                 f"{solver.state.time:.6g} s (capacity {self.capacity}, free-slot stack at {top}); "
-                f"the run needs at least {need} slots; pass capacity >= {need + self.spec.extra_capacity()}")
+                f"the run needs at least {need} slots; pass capacity >= {need + self.spec.extra_capacity()}"
+                + self._capacity_diagnosis())
         if c[1] > 0:
             solver.request_rebuild()
             # reset the request counter (a one-element copy; the other counters carry on)
@@ -415,6 +418,30 @@ class OpenBoundaryRuntime:
             wp.copy(self.counters, wp.array(c, dtype=wp.int32, device=self._device))
         self.created, self.removed = int(c[4]), int(c[3])
         self.free_slots = int(c[0])
+
+    def _capacity_diagnosis(self) -> str:
+        """Whether a capacity shortfall is a margin problem or the fluid piling up.
+
+        In a healthy (weakly compressible) run creations and removals agree to a few particles:
+        the fluid's count can only grow by about its density variation (delta of Morris's
+        sound-speed criterion, 1%), far inside ``extra_capacity()``. A shortfall beyond that
+        means the flow is no longer weakly compressible (measured: dh/dx = 0.5 at 10 across
+        went numerically unstable, |v_y| 0.9 m/s and |drho|/rho0 10% at t = 0.027 s, then ran
+        out of slots); a larger capacity only postpones the error."""
+        kinds = self.solver.state.kind.numpy()
+        active = int(np.count_nonzero((kinds == FLUID) | (kinds == ENTRY) | (kinds == EXIT)))
+        fluid = kinds == FLUID
+        rho0 = float(self.solver.params.fluid.density)
+        drho = self.solver.state.drho.numpy()[fluid].astype(np.float64)
+        max_rel = float(np.abs(drho).max()) / rho0 if drho.size else 0.0
+        growth = (active - self.initial_active) / max(self.initial_active, 1)
+        text = (f". Fluid, entry and exit particles: {active} (at attach: {self.initial_active}, {growth:+.1%}); "
+                f"max |rho - rho0|/rho0 = {max_rel:.2%} (the sound speed is sized for "
+                f"{self.density_variation:.0%})")
+        if max_rel > 3 * self.density_variation or growth > 3 * self.density_variation:
+            text += ("; the flow is no longer weakly compressible (numerically unstable or under-resolved: "
+                     "raise the resolution or lower the velocity), more capacity only postpones this")
+        return text
 
     # -- diagnostics ----------------------------------------------------------------------
     def mass_crossed_by_port(self) -> dict[str, float]:

@@ -36,9 +36,16 @@ REYNOLDS_LIMIT = 10.0
 
 
 class SteadyStateDetector:
-    """Feed (t, value) samples; ``steady`` once |value(t) - value(t - window)| <= rel_tol |value(t)|
-    (the sample at or just before t - window), and t >= min_time. ``steady_time`` is the first
-    such t."""
+    """Feed (t, value) samples; ``steady`` once every sample in the last window (from the one at
+    or just before t - window up to t) lies within rel_tol |value(t)| of value(t), and
+    t >= min_time. ``steady_time`` is the first such t; ``last_change`` the largest relative
+    deviation over the last window.
+
+    For a smooth monotonic approach this is the change between t - window and t (the largest
+    deviation is at the window's start). Comparing only those two samples stopped noisy runs
+    early: at dh/dx = 0.1 (10 across) the mean velocity fluctuated by 12% about a plateau while
+    still rising on average, and two samples one window apart agreed to 6e-4 by chance
+    ("steady" at 0.233 s, 45% under the cubic law)."""
 
     def __init__(self, window: float, rel_tol: float = 1.0e-3, min_time: float = 0.0):
         from ..errors import ParameterError
@@ -57,6 +64,19 @@ class SteadyStateDetector:
     def steady(self) -> bool:
         return self.steady_time is not None
 
+    def window_spread(self) -> float:
+        """(max - min) / |last value| over the last window (inf before a full window)."""
+        if not self.times or self.times[-1] - self.window < self.times[0] - 1e-15:
+            return math.inf
+        k = self._window_start(self.times[-1])
+        vals = self.values[k:]
+        scale = abs(self.values[-1])
+        return (max(vals) - min(vals)) / scale if scale > 0 else math.inf
+
+    def _window_start(self, t: float) -> int:
+        target = t - self.window
+        return int(np.searchsorted(self.times, target + 1e-15 * max(1.0, abs(target)), side="right")) - 1
+
     def update(self, t: float, value: float) -> bool:
         self.times.append(float(t))
         self.values.append(float(value))
@@ -65,10 +85,10 @@ class SteadyStateDetector:
         target = t - self.window
         if target < self.times[0] - 1e-15:
             return False
-        k = int(np.searchsorted(self.times, target + 1e-15 * max(1.0, abs(target)), side="right")) - 1
-        ref = self.values[k]
+        k = self._window_start(t)
         scale = abs(value)
-        self.last_change = abs(value - ref) / scale if scale > 0 else math.inf
+        dev = max(abs(v - value) for v in self.values[k:])
+        self.last_change = dev / scale if scale > 0 else math.inf
         if t >= self.min_time and self.last_change <= self.rel_tol:
             self.steady_time = float(t)
         return self.steady
@@ -203,6 +223,8 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
         run["steady_time_s"] = detector.steady_time
         run["steady"] = detector.steady
         run["last_relative_change"] = detector.last_change if math.isfinite(detector.last_change) else None
+        spread = detector.window_spread()
+        run["last_window_spread"] = spread if math.isfinite(spread) else None
         run["mean_velocity_sph"] = u_mean
         run["rel_error"] = abs(u_mean - v_cubic) / v_cubic
         t_end = sim.time
@@ -216,7 +238,7 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
         run["wall_time_s"] = time.perf_counter() - start
         run["particle_steps_per_s"] = sim.n_particles * sim.steps / max(run["wall_time_s"], 1e-9)
         if log:
-            log(f"  steady {'at ' + format(detector.steady_time, '.4g') + ' s' if detector.steady else 'NOT reached'}"
+            log(f"  steady {'at ' + format(detector.steady_time, '.4g') + ' s' if detector.steady else ('NOT reached, mean velocity spread ' + format(spread, '.2%') + ' over the last window')}"
                 f" ({sim.steps} steps, {run['wall_time_s']:.1f} s): v_sph = {u_mean:.5g} m/s, cubic law "
                 f"{v_cubic:.5g} m/s, error {run['rel_error']:.3%}; mass flux in {run['mass_flux_in']:.5g}, "
                 f"out {run['mass_flux_out']:.5g} kg/(m s) ({run['mass_balance_rel']:.3%})")
