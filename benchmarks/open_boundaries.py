@@ -37,6 +37,9 @@ def main(argv=None) -> int:
     p.add_argument("--fine-limit", type=float, default=0.01)
     p.add_argument("--skip-channels", action="store_true")
     p.add_argument("--no-record", action="store_true")
+    p.add_argument("--report-only", action="store_true",
+                   help="run nothing: tabulate the JSON the last runs left in benchmarks/validation/ "
+                        "(e.g. after a run was stopped part-way)")
     args = p.parse_args(argv)
     out = HERE / "validation"
     out.mkdir(exist_ok=True)
@@ -46,7 +49,11 @@ def main(argv=None) -> int:
                  "|---|---|---|---|---|---|---|---|"]
         for name in ("poiseuille-open", "couette-open"):
             t0 = time.perf_counter()
-            r = validate_open_channel(name, n_across=args.across, json_path=out / f"{name}.json", log=None)
+            if args.report_only:
+                r = json.loads((out / f"{name}.json").read_text())
+                t0 -= r["wall_time_s"]
+            else:
+                r = validate_open_channel(name, n_across=args.across, json_path=out / f"{name}.json", log=None)
             errs = [f"{q['l2_rel_error']:.3%}" for q in r["profiles"]]
             lines.append(f"| {name} | {args.across} | " + " | ".join(errs) + f" | {r['steps']} | {time.perf_counter() - t0:.0f} |")
             print(lines[-1], flush=True)
@@ -57,15 +64,25 @@ def main(argv=None) -> int:
     for label, gradients, across in (("paper resolution", fine, args.across), ("coarse", coarse, args.coarse_across)):
         if not gradients:
             continue
+        path = out / f"parallel_plate_{across}.json"
         try:
-            r = validate_parallel_plate(gradients, n_across=across, json_path=out / f"parallel_plate_{across}.json")
+            if args.report_only:
+                r = json.loads(path.read_text())
+                if not r.get("complete"):
+                    r.setdefault("error", "the run was stopped before the remaining gradients")
+            else:
+                r = validate_parallel_plate(gradients, n_across=across, json_path=path)
         except Exception as exc:  # keep what ran: the JSON holds the finished runs and the error
-            r = json.loads((out / f"parallel_plate_{across}.json").read_text())
+            r = json.loads(path.read_text())
             r.setdefault("error", f"{type(exc).__name__}: {exc}")
         table = format_parallel_plate(r)
         if r.get("error"):
             table += f"\nstopped: {r['error']}"
         print(table, flush=True)
+        done = [f"{run['gradient']:g}" for run in r["runs"]]
+        missing = [f"{g:g}" for g in gradients if f"{g:g}" not in done]
+        if missing:
+            table += f"\nnot run (stopped earlier): dh/dx = {', '.join(missing)}"
         sections.append(f"Parallel plates, 5 mm x 1 mm, {across} across ({label}), body force g dh/dx, "
                         f"no prescribed flow rate:\n\n```\n{table}\n```")
     if not args.no_record:
