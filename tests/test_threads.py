@@ -28,3 +28,22 @@ def test_threads_bitwise_identical(scheme, monkeypatch):
             assert np.array_equal(other[name], states[0][name]), name
     # and the run did something: the fluid has started to move
     assert np.abs(states[0]["v"][:, 0]).max() > 0
+
+
+def test_neighbour_list_overflow_names_the_shortfall():
+    """Particles piled into a fraction of their area overflow the Verlet lists: the error says
+    how many neighbours were found, how many fit, and that the run is unstable."""
+    import warp as wp
+
+    from warpsph.errors import CapacityError
+
+    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8), threads=1)
+    x = sim.state.x.numpy()
+    # squeeze every particle towards the channel's centre: ~10x the lattice density
+    centre = x.mean(axis=0)
+    x = centre + 0.3 * (x - centre)
+    wp.copy(sim.state.x, wp.array(x, dtype=sim.state.x.dtype))
+    sim.solver.request_rebuild()
+    with pytest.raises(CapacityError, match=r"has \d+ neighbours within the query radius, more than the \d+ the lists hold"):
+        sim.step()
+    sim.close()
