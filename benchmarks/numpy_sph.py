@@ -223,8 +223,11 @@ class NumpySPH:
             g = (np.where(r > 0.0, dw / r, 0.0))[:, None] * xij  # grad_i W_ij
         vij = v[i] - v[j]
 
-        # continuity: both directions give m_other v_ij . g
-        vg = np.einsum("pk,pk->p", vij, g)
+        # continuity: both directions give m_other v_ij . g, with each dummy at its wall's
+        # (prescribed) velocity; the wall model's velocities are for the viscous term only
+        v_cont = v.copy()
+        v_cont[self._wall] = self.v_wall[self._wall]
+        vg = np.einsum("pk,pk->p", v_cont[i] - v_cont[j], g)
         drate = (np.bincount(i, weights=m[j] * vg, minlength=n)
                  + np.bincount(j, weights=m[i] * vg, minlength=n))
 

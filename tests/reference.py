@@ -188,15 +188,50 @@ def wall_velocity(x, v, kind, v_wall, h, name="gaussian", dim=2, periodic_x=None
     return v
 
 
-def density_rate(x, v, m, kind, h, name="gaussian", dim=2, periodic_x=None):
-    """Eq. 8: drho_i/dt = sum_j m_j v_ij . grad_i W_ij, for every non-inactive i."""
-    v = np.asarray(v, dtype=np.float64)
+def density_rate(x, v, m, kind, h, name="gaussian", dim=2, periodic_x=None, v_wall=None):
+    """Eq. 8: drho_i/dt = sum_j m_j v_ij . grad_i W_ij, for every non-inactive i.
+
+    ``v_wall``: when given, WALL rows take these (prescribed) velocities in this sum,
+    whatever the dummy-velocity model gave them for the viscous term."""
+    v = np.array(v, dtype=np.float64)
+    if v_wall is not None:
+        wall = np.asarray(kind) == WALL
+        v[wall] = np.asarray(v_wall, dtype=np.float64)[wall]
     m = np.asarray(m, dtype=np.float64)
     g = grad_w(x, h, name, dim, periodic_x, kind)
     vij = v[:, None, :] - v[None, :, :]
     rate = np.einsum("j,ijk,ijk->i", m, vij, g)
     rate[~_active_mask(kind, len(x))] = 0.0
     return rate
+
+
+def density_diffusion(x, drho, m, rho, kind, h, coefficient, name="gaussian", dim=2, periodic_x=None):
+    """Molteni & Colagrossi (2009): coefficient * 2 sum_j V_j (rho_i - rho_j) x_ij . grad_i W_ij / r^2
+    over FLUID-FLUID pairs (``coefficient`` = delta h c0); zero for other particles."""
+    d, r = pair_vectors(x, periodic_x)
+    g = grad_w(x, h, name, dim, periodic_x, kind)
+    fluid = np.asarray(kind) == FLUID
+    pair = fluid[:, None] & fluid[None, :] & (r > 0) & (r < support_radius(h, name))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        term = np.where(pair, np.einsum("ijk,ijk->ij", d, g) / np.where(r > 0, r * r, 1.0), 0.0)
+    vol = np.asarray(m, np.float64) / np.asarray(rho, np.float64)
+    drho = np.asarray(drho, np.float64)
+    return coefficient * 2.0 * np.einsum("j,ij,ij->i", vol, drho[:, None] - drho[None, :], term)
+
+
+def concentration_gradient(x, m, rho, kind, h, name="gaussian", dim=2, periodic_x=None):
+    """grad C_i = sum_j (m_j / rho_j) grad_i W_ij over all active j (the shifting gradient)."""
+    g = grad_w(x, h, name, dim, periodic_x, kind)
+    vol = np.asarray(m, np.float64) / np.asarray(rho, np.float64)
+    return np.einsum("j,ijk->ik", vol, g)
+
+
+def shift(grad_c, v, dt, coefficient, h, shift_max):
+    """-A h |v| dt grad C per particle, its length capped at shift_max [m]."""
+    d = -(coefficient * h * dt) * np.linalg.norm(v, axis=1)[:, None] * grad_c
+    length = np.linalg.norm(d, axis=1)
+    scale = np.where(length > shift_max, shift_max / np.where(length > 0, length, 1.0), 1.0)
+    return d * scale[:, None]
 
 
 def strain_rate(x, v, m, rho, kind, h, name="gaussian", dim=2, periodic_x=None):
@@ -319,6 +354,9 @@ class Params:
     viscosity: str = "morris"
     wall_mode: str = "extrapolated"
     dt: float | None = None  # fixed dt, or None for the adaptive one
+    density_diffusion: float = 0.0  # delta (the coefficient is delta h c0)
+    shifting: float = 0.0  # A of the shift -A h |v| dt grad C
+    shift_max: float = math.inf  # [m]
 
     @property
     def nu(self):
@@ -341,7 +379,10 @@ def rates(state: State, params: Params, v=None, x=None, drho=None):
     acc = acceleration(x, v, state.m, rho, p, state.kind, P.mu, P.h, P.kernel, P.dim,
                        P.periodic_x, viscosity=P.viscosity, body_force=P.body_force,
                        D=P.D, r0=P.r0, n1=P.n1, n2=P.n2)
-    dr = density_rate(x, v, state.m, state.kind, P.h, P.kernel, P.dim, P.periodic_x)
+    dr = density_rate(x, v, state.m, state.kind, P.h, P.kernel, P.dim, P.periodic_x, v_wall=state.v_wall)
+    if P.density_diffusion:
+        dr = dr + density_diffusion(x, drho, state.m, rho, state.kind, P.h, P.density_diffusion * P.h * P.c0,
+                                    P.kernel, P.dim, P.periodic_x)
     return v, acc, dr
 
 
@@ -384,7 +425,11 @@ def pc_step(state: State, params: Params):
     # 5. extrapolation to n+1
     v1 = np.where(fl, 2.0 * vc - vn, vs)
     dr1 = np.where(dens, 2.0 * drc - drn, drn)
-    x1 = wrap_positions(np.where(fl, 2.0 * xc - xn, xn), P.periodic_x)
+    x1 = np.where(fl, 2.0 * xc - xn, xn)
+    if P.shifting:
+        grad_c = concentration_gradient(xs, state.m, P.rho0 + drs, kind, P.h, P.kernel, P.dim, P.periodic_x)
+        x1 = np.where(fl, x1 + shift(grad_c, v1, dt, P.shifting, P.h, P.shift_max), x1)
+    x1 = wrap_positions(x1, P.periodic_x)
     new = State(x1, v1, dr1, state.m.copy(), kind.copy(), state.v_wall.copy(),
                 state.time + dt)
     return new, dt

@@ -18,7 +18,8 @@ def reference_params(s):
     P = s.params
     return R.Params(rho0=RHO0, mu=MU, K=P.bulk_modulus, h=s.h, c0=P.sound_speed, kernel=s.kernel, dim=2,
                     periodic_x=s.ch.periodic_x, body_force=s.body_force, D=s.D, r0=s.dx,
-                    viscosity=s.viscosity_model, wall_mode=s.wall_mode)
+                    viscosity=s.viscosity_model, wall_mode=s.wall_mode, density_diffusion=s.density_diffusion,
+                    shifting=s.shifting, shift_max=P.numerics.shift_max_fraction * s.dx)
 
 
 def reference_state(s):
@@ -39,10 +40,15 @@ def periodic_diff(a, b, L):
 # a few multiply-adds, so x, v and drho after three steps agree to roundoff. Tolerances,
 # relative to each field's own scale: x to 1e-12 of dx (positions ~1e-3 m carry 1e-19 m
 # absolute roundoff), v and drho to 1e-9 of their largest change over the three steps.
-@pytest.mark.parametrize("viscosity_model,wall_velocity", [("morris", "extrapolated"), ("strain", "prescribed")])
-def test_three_steps_match_reference(viscosity_model, wall_velocity):
+@pytest.mark.parametrize("viscosity_model,wall_velocity,extras", [
+    ("morris", "extrapolated", {}),
+    ("strain", "prescribed", {}),
+    ("morris", "extrapolated", {"density_diffusion": 0.1, "shifting": 2.0}),
+    ("strain", "extrapolated", {"density_diffusion": 0.1, "shifting": 10.0}),
+])
+def test_three_steps_match_reference(viscosity_model, wall_velocity, extras):
     s = Setup(viscosity_model, wall_velocity, body_force=2e-4, repulsion_strength=V_SCALE**2,
-              plate_velocity=0.5 * V_SCALE, seed=11)
+              plate_velocity=0.5 * V_SCALE, seed=11, **extras)
     s.set_v(s.v0)
     s.solver.launch_pressure()
     ref = reference_state(s)

@@ -29,7 +29,7 @@ class Setup:
 
     def __init__(self, viscosity_model="morris", wall_velocity="extrapolated", precision="fp64", seed=0,
                  repulsion_strength=0.0, body_force=0.0, threads=1, capacity=None, jitter=0.1,
-                 plate_velocity=0.0, kernel="gaussian"):
+                 plate_velocity=0.0, kernel="gaussian", density_diffusion=0.0, shifting=0.0):
         ch = R.channel(N_ACROSS, N_ALONG, GAP, kernel=kernel, n_layers=4 if kernel == "gaussian" else None)
         self.ch, self.dx, self.h = ch, ch.dx, ch.h
         rng = np.random.default_rng(seed)
@@ -47,7 +47,8 @@ class Setup:
         fluid = FluidParams(density=RHO0, viscosity=MU)
         numerics = NumericsParams(dx=ch.dx, kernel=kernel, viscosity_model=viscosity_model,
                                   wall_velocity=wall_velocity, precision=precision,
-                                  repulsion_strength=repulsion_strength)
+                                  repulsion_strength=repulsion_strength, density_diffusion=density_diffusion,
+                                  shifting_coefficient=shifting)
         scales = FlowScales(velocity=V_SCALE, length=GAP, body_force=2e-4)
         L = ch.periodic_x[1]
         self.params = resolve(fluid, numerics, scales, body_force=(body_force, 0.0, 0.0), periodic_x=(0.0, L))
@@ -64,6 +65,7 @@ class Setup:
         self.D = repulsion_strength
         self.body_force = (body_force, 0.0, 0.0)
         self.viscosity_model, self.wall_mode, self.kernel = viscosity_model, wall_velocity, kernel
+        self.density_diffusion, self.shifting = density_diffusion, shifting
         self.np_scalar = np.float64 if precision == "fp64" else np.float32
 
     # -- inputs --------------------------------------------------------------------------
@@ -97,6 +99,7 @@ class Setup:
             accel=s.accel.numpy()[:n].astype(np.float64),
             strain=self.state.strain.numpy()[:n].astype(np.float64),
             interactions=s.interactions.numpy()[:n],
+            concentration_gradient=s.concentration_gradient.numpy()[:n].astype(np.float64),
         )
 
     # -- reference -----------------------------------------------------------------------
@@ -113,11 +116,17 @@ class Setup:
         eps = R.strain_rate(x, v, self.m, rho, self.kind, **pk)
         acc = R.acceleration(x, v, self.m, rho, p, self.kind, MU, viscosity=self.viscosity_model, eps=eps,
                              body_force=self.body_force, D=self.D, r0=self.dx, **pk)
-        rate = R.density_rate(x, v, self.m, self.kind, **pk)
+        rate = R.density_rate(x, v, self.m, self.kind, v_wall=self.v_wall, **pk)
+        if self.density_diffusion:
+            rate = rate + R.density_diffusion(x, drho, self.m, rho, self.kind, self.h,
+                                              self.density_diffusion * self.h * self.params.sound_speed, **{
+                                                  k: pk[k] for k in ("name", "dim", "periodic_x")})
+        grad_c = R.concentration_gradient(x, self.m, rho, self.kind, **pk)
         _, r = R.pair_vectors(x, self.ch.periodic_x)
         support = R.support_radius(self.h, self.kernel)
         pairs = ((r < support) & (r > 0)).sum(axis=1)
-        return dict(v=v, pressure=p, drho_rate=rate, accel=acc, strain=eps[:, :2, :2], interactions=pairs, x=x)
+        return dict(v=v, pressure=p, drho_rate=rate, accel=acc, strain=eps[:, :2, :2], interactions=pairs, x=x,
+                    concentration_gradient=grad_c)
 
 
 def rel_err(got, ref):
@@ -162,6 +171,52 @@ def test_continuity_and_interactions(morris_extrapolated):
     np.testing.assert_array_equal(got["interactions"], ref["interactions"])
     # wall particles get a continuity rate too (docs/physics.md: every kind)
     assert np.max(np.abs(got["drho_rate"][s.kind == WALL])) > 0
+
+
+def test_continuity_uses_the_prescribed_wall_velocity(morris_extrapolated):
+    """The dummies' extrapolated velocities enter the viscous term only; in eq. 8 a dummy
+    moves with its wall (docs/physics.md): the rate differs from the one with the
+    extrapolated velocities, and matches the reference that uses v_wall."""
+    s = morris_extrapolated
+    s.set_v(s.v0)
+    s.set_drho(s.drho0)
+    got, ref = s.run(), s.reference(s.v0)
+    pk = dict(h=s.h, name=s.kernel, dim=2, periodic_x=s.ch.periodic_x)
+    with_extrapolated = R.density_rate(ref["x"], ref["v"], s.m, s.kind, **pk)
+    assert rel_err(with_extrapolated, ref["drho_rate"]) > 1e-3  # the choice is visible in the test
+    assert rel_err(got["drho_rate"], ref["drho_rate"]) < TOL64
+
+
+def test_density_diffusion():
+    """Molteni & Colagrossi's term: at v = 0 the density rate is the diffusion alone; it matches
+    the reference, is zero for non-fluid particles and conserves sum_i V_i rho_i over the fluid."""
+    s = Setup("morris", "extrapolated", density_diffusion=0.1)
+    s.set_v(np.zeros_like(s.v0))
+    s.set_drho(s.drho0)
+    got, ref = s.run(), s.reference(np.zeros_like(s.v0))
+    assert np.max(np.abs(ref["drho_rate"])) > 0
+    assert rel_err(got["drho_rate"], ref["drho_rate"]) < TOL64
+    np.testing.assert_array_equal(got["drho_rate"][s.kind != FLUID], 0.0)
+    fluid = s.kind == FLUID
+    volume = s.m / (RHO0 + s.drho0)
+    assert abs(np.sum(volume[fluid] * got["drho_rate"][fluid])) < 1e-12 * np.sum(
+        volume[fluid] * np.abs(got["drho_rate"][fluid]))
+
+
+def test_concentration_gradient(morris_extrapolated):
+    """grad C = sum_j V_j grad W for the fluid (the shifting gradient), against the reference;
+    zero on the unperturbed lattice, where the dummies complete every support."""
+    s = morris_extrapolated
+    s.set_v(s.v0)
+    s.set_drho(s.drho0)
+    got, ref = s.run(), s.reference(s.v0)
+    fluid = s.kind == FLUID
+    assert rel_err(got["concentration_gradient"][fluid], ref["concentration_gradient"][fluid]) < TOL64
+    lattice = Setup("morris", "extrapolated", jitter=0.0)
+    lattice.set_v(np.zeros_like(lattice.v0))
+    lattice.set_drho(np.zeros(lattice.n))
+    g = lattice.run()["concentration_gradient"][fluid]
+    assert np.max(np.abs(g)) < 1e-9 * np.max(np.abs(ref["concentration_gradient"][fluid]))
 
 
 def test_extrapolated_wall_velocity(morris_extrapolated):

@@ -53,6 +53,10 @@ def test_fluid_rejects(kwargs, name):
     (dict(dx=1e-4, repulsion_cutoff=0.0), "numerics.repulsion_cutoff"),
     (dict(dx=1e-4, neighbour_skin=-1e-6), "numerics.neighbour_skin"),
     (dict(dx=1e-4, density_variation=0.0), "numerics.density_variation"),
+    (dict(dx=1e-4, density_diffusion=-0.1), "numerics.density_diffusion"),
+    (dict(dx=1e-4, shifting_coefficient=-1.0), "numerics.shifting_coefficient"),
+    (dict(dx=1e-4, shifting_coefficient=NAN), "numerics.shifting_coefficient"),
+    (dict(dx=1e-4, shift_max_fraction=-0.1), "numerics.shift_max_fraction"),
 ])
 def test_numerics_rejects(kwargs, name):
     with pytest.raises(ParameterError, match=name.replace(".", r"\.")):
@@ -79,6 +83,20 @@ def test_unknown_scheme():
     assert NumericsParams.for_scheme("paper", dx=1e-4).scheme == "paper"
     n = NumericsParams.for_scheme("default", dx=1e-4)
     assert (n.viscosity_model, n.wall_velocity) == ("morris", "extrapolated")
+
+
+def test_scheme_shifting():
+    """Shifting is part of the default scheme (A = 5), not of the paper's (A = 0); an explicit
+    value wins, and a scheme with changed shifting is not called by the scheme's name."""
+    assert NumericsParams.for_scheme("default", dx=1e-4).shifting_coefficient == 5.0
+    assert NumericsParams(dx=1e-4).scheme == "default"
+    assert NumericsParams.for_scheme("paper", dx=1e-4).shifting_coefficient == 0.0
+    off = NumericsParams.for_scheme("default", dx=1e-4, shifting_coefficient=0.0)
+    assert off.shifting_coefficient == 0.0 and off.scheme == "morris+extrapolated"
+    paper_shifted = NumericsParams.for_scheme("paper", dx=1e-4, shifting_coefficient=2.0)
+    assert paper_shifted.scheme == "strain+prescribed+shifting 2"
+    p = resolve(FluidParams(), NumericsParams(dx=1e-4, density_diffusion=0.1), FlowScales(**SCALES)).to_warp()
+    assert p.shifting_coefficient == pytest.approx(5.0) and p.shift_max == pytest.approx(1e-5)
 
 
 def test_periodic_length_too_short():

@@ -184,6 +184,10 @@ _SCHEMA = {
         "repulsion_strength": _F("float", "nonneg"),
         "repulsion_cutoff": _F("float", "positive"),
         "neighbour_skin": _F("float", "nonneg"),
+        "morris_regularisation": _F("float", "nonneg"),
+        "density_diffusion": _F("float", "nonneg"),
+        "shifting_coefficient": _F("float", "nonneg"),
+        "shift_max_fraction": _F("float", "nonneg"),
     },
     "run": {
         "end_time": _F("float", "positive", required=True),

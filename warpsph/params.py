@@ -19,6 +19,8 @@ SCHEMES = {
     "default": ("morris", "extrapolated"),  # Morris et al. (1997) + Adami et al. (2012): < 1% L2
     "paper": ("strain", "prescribed"),  # eqs. 9-10 with fixed-velocity dummies, as the paper writes
 }
+#: particle-shifting coefficient A of each named scheme (kernels/shifting.py): not in the paper
+SCHEME_SHIFTING = {"default": 5.0, "paper": 0.0}
 VISCOSITY_MODELS = ("morris", "strain")
 WALL_VELOCITY_MODELS = ("extrapolated", "prescribed")
 PRECISIONS = ("fp32", "fp64")
@@ -118,6 +120,12 @@ class NumericsParams:
     morris_regularisation: eta^2 / h^2 in Morris's 1/(r^2 + eta^2) (0.01 in Morris et al.
         1997). It weakens the nearest-neighbour coupling by ~1.2% at h = 1.1 dx, which shows
         as a ~0.7% too fast steady Poiseuille profile at any resolution (benchmarks/results.md).
+    density_diffusion: delta of Molteni & Colagrossi (2009)'s density diffusion, a term
+        delta h c0 lap(rho) in the continuity equation between fluid particles; 0 switches it off.
+    shifting_coefficient: A of the particle shift -A h |v| dt grad C after each step (Lind et
+        al. 2012; Skillen et al. 2013's velocity scaling); 0 switches it off. The default
+        scheme uses 5, the paper scheme 0 (SCHEME_SHIFTING; docs/physics.md).
+    shift_max_fraction: one step's shift is capped at this fraction of dx.
     """
 
     dx: float
@@ -133,6 +141,9 @@ class NumericsParams:
     repulsion_cutoff: float | None = None
     neighbour_skin: float | None = None
     morris_regularisation: float = 0.01
+    density_diffusion: float = 0.0
+    shifting_coefficient: float = SCHEME_SHIFTING["default"]
+    shift_max_fraction: float = 0.1
 
     def __post_init__(self):
         _positive("numerics.dx", self.dx)
@@ -153,6 +164,10 @@ class NumericsParams:
         if not (isinstance(self.morris_regularisation, (int, float)) and math.isfinite(self.morris_regularisation)
                 and self.morris_regularisation >= 0):
             raise ParameterError(f"numerics.morris_regularisation must be >= 0, got {self.morris_regularisation!r}")
+        for name in ("density_diffusion", "shifting_coefficient", "shift_max_fraction"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ParameterError(f"numerics.{name} must be a number >= 0, got {value!r}")
         if self.neighbour_skin is not None and (not math.isfinite(self.neighbour_skin) or self.neighbour_skin < 0):
             raise ParameterError(f"numerics.neighbour_skin must be >= 0, got {self.neighbour_skin!r}")
 
@@ -162,14 +177,16 @@ class NumericsParams:
         ("default": Morris + extrapolated dummies; "paper": strain rate + prescribed dummies)."""
         _choice("scheme", scheme, tuple(SCHEMES))
         viscosity_model, wall_velocity = SCHEMES[scheme]
+        kwargs.setdefault("shifting_coefficient", SCHEME_SHIFTING[scheme])
         return cls(dx=dx, viscosity_model=viscosity_model, wall_velocity=wall_velocity, **kwargs)
 
     @property
     def scheme(self) -> str:
         for name, pair in SCHEMES.items():
-            if pair == (self.viscosity_model, self.wall_velocity):
+            if pair == (self.viscosity_model, self.wall_velocity) and self.shifting_coefficient == SCHEME_SHIFTING[name]:
                 return name
-        return f"{self.viscosity_model}+{self.wall_velocity}"
+        shift = f"+shifting {self.shifting_coefficient:g}" if self.shifting_coefficient else ""
+        return f"{self.viscosity_model}+{self.wall_velocity}{shift}"
 
     @property
     def smoothing_length(self) -> float:
@@ -259,6 +276,9 @@ class ResolvedParams:
         p.repulsion_strength = self.repulsion_strength
         p.repulsion_cutoff = self.repulsion_cutoff
         p.eta2 = self.numerics.morris_regularisation * h * h
+        p.density_diffusion = self.numerics.density_diffusion * h * self.sound_speed
+        p.shifting_coefficient = self.numerics.shifting_coefficient
+        p.shift_max = self.numerics.shift_max_fraction * self.numerics.dx
         if self.periodic_x is not None:
             p.x_min, p.period = self.periodic_x
         else:

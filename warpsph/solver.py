@@ -88,6 +88,7 @@ class Solver:
         self.drho_rate = wp.zeros(n, dtype=scalar, device=device)
         self.accel = wp.zeros(n, dtype=self.kernels.types.vec3, device=device)
         self.interactions = wp.zeros(n, dtype=wp.int64, device=device)
+        self.concentration_gradient = wp.zeros(n, dtype=self.kernels.types.vec3, device=device)
         self.x_at_build = wp.zeros(n, dtype=self.kernels.types.vec3, device=device)
         query_radius = params.support_radius + params.neighbour_skin
         self.grid = NeighbourGrid(scalar, query_radius, extent[0], extent[1], numerics.dim, device)
@@ -135,16 +136,17 @@ class Solver:
                     rec(
                         k.rates_morris,
                         n,
-                        lambda o, c: [nb, nbc, s.x, s.v, s.drho, s.pressure, s.kind, m.mass, P, o, c,
-                                      self.drho_rate, self.accel, accel_max, self.interactions],
+                        lambda o, c: [nb, nbc, s.x, s.v, s.drho, s.pressure, s.kind, m.mass, m.wall_velocity, P, o, c,
+                                      self.drho_rate, self.accel, accel_max, self.interactions,
+                                      self.concentration_gradient],
                     )
                 ]
             return [
                 rec(
                     k.strain_and_density_rate,
                     n,
-                    lambda o, c: [nb, nbc, s.x, s.v, s.drho, s.kind, m.mass, P, o,
-                                  self.drho_rate, s.strain, self.interactions],
+                    lambda o, c: [nb, nbc, s.x, s.v, s.drho, s.kind, m.mass, m.wall_velocity, P, o,
+                                  self.drho_rate, s.strain, self.interactions, self.concentration_gradient],
                 ),
                 rec(
                     k.momentum_strain,
@@ -168,7 +170,7 @@ class Solver:
             self.integrator.corrector,
             n,
             lambda o, c: [s.kind, self.accel, self.drho_rate, s.x_saved, s.v_saved, s.drho_saved,
-                          self.x_at_build, self.dt_value, P, o, c,
+                          self.x_at_build, self.concentration_gradient, self.dt_value, P, o, c,
                           s.x, s.v, s.drho, s.pressure, displacement_max, speed_max],
         )
         self._accel_max_n = accel_max_n

@@ -3,7 +3,8 @@
 Per step n -> n+1 (see docs/physics.md):
   predictor  x* = x + dt/2 v,  v* = v + dt/2 a,  rho* = rho + dt/2 drho/dt   (saving x, v, rho)
   corrector  v' = v0 + dt/2 a*, rho' = rho0 + dt/2 drho*/dt, x' = x0 + dt/2 v'
-             then v = 2v' - v0, rho = 2rho' - rho0, x = 2x' - x0.
+             then v = 2v' - v0, rho = 2rho' - rho0, x = 2x' - x0,
+             and, with shifting on, fluid x += -A h |v| dt grad C (``kernels/shifting.py``).
 Fluid integrates x, v and rho; entry and exit particles move with their (externally set)
 velocity and integrate rho; walls integrate rho only. dt is read from a one-element device
 array (``dt_value[0]``) so that the host can change it without re-recording launches and a
@@ -20,7 +21,7 @@ import warp as wp
 wp.set_module_options({"enable_backward": False})
 
 from ..kinds import FLUID, INACTIVE, WALL
-from . import dims, eos, structs
+from . import dims, eos, shifting, structs
 
 
 @functools.lru_cache(maxsize=None)
@@ -29,6 +30,7 @@ def build(precision: str):
     vec3 = wp.types.vector(3, scalar)
     Params = structs.param_struct(scalar)
     pressure_of = eos.build(scalar)
+    shift_displacement = shifting.build_shift(scalar)
     half = scalar(0.5)
     two = scalar(2.0)
 
@@ -73,6 +75,7 @@ def build(precision: str):
         v_saved: wp.array(dtype=vec3),
         drho_saved: wp.array(dtype=scalar),
         x_at_build: wp.array(dtype=vec3),
+        concentration_gradient: wp.array(dtype=vec3),
         dt_value: wp.array(dtype=scalar),
         P: Params,
         offset: int,
@@ -93,7 +96,11 @@ def build(precision: str):
         if k == FLUID:
             v_half = v_saved[i] + hdt * accel[i]
             v[i] = two * v_half - v_saved[i]
-            x[i] = x_saved[i] + dt * v_half
+            x_new = x_saved[i] + dt * v_half
+            if P.shifting_coefficient > scalar(0.0):
+                x_new = x_new + shift_displacement(concentration_gradient[i], wp.length(v[i]), dt,
+                                                   P.shifting_coefficient, scalar(1.0) / P.inv_h, P.shift_max)
+            x[i] = x_new
         elif k != WALL:
             x[i] = x_saved[i] + dt * v[i]
         d = drho_saved[i] + dt * drho_rate[i]

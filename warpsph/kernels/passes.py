@@ -30,7 +30,7 @@ import warp as wp
 wp.set_module_options({"enable_backward": False})
 
 from ..kinds import FLUID, INACTIVE, WALL
-from . import continuity, dims, eos, momentum, smoothing, structs, viscosity, walls
+from . import continuity, dims, eos, momentum, shifting, smoothing, structs, viscosity, walls
 
 
 @dataclass(frozen=True)
@@ -57,10 +57,11 @@ def build(config: KernelConfig):
     kern = smoothing.build(config.smoothing, scalar)
     W, dWdr, grad_factor = kern.value, kern.dwdr, kern.grad_factor
     pressure_of = eos.build(scalar)
-    density_rate_pair = continuity.build(scalar)
+    density_rate_pair, density_diffusion_pair = continuity.build(scalar)
     pressure_pair = momentum.build(scalar)
     visc = viscosity.build(scalar, config.dim)
     repulsion_pair = walls.build(scalar)
+    concentration_gradient_pair = shifting.build(scalar)
     zero = scalar(0.0)
 
     @wp.func
@@ -71,6 +72,21 @@ def build(config: KernelConfig):
         if image == 2:
             return x_i - vec3(P.period, zero, zero), x_i[0] + P.query_radius >= P.x_min + P.period
         return x_i, True
+
+    @wp.func
+    def continuity_velocity(k: int, v: vec3, wall_velocity: vec3):
+        """The velocity a particle has in the continuity equation: a wall dummy's prescribed
+        (wall) velocity, whatever the dummy-velocity model gives it for the viscous term.
+
+        Adami, Hu & Adams (2012) extrapolate the dummies' velocity for the no-slip viscous
+        term only. In the density rate it mirrors every fluid velocity fluctuation at the wall
+        (v_dummy = 2 v_wall - <v_fluid>), which doubles the apparent normal divergence there:
+        in a periodic channel at Re ~ 80 (10 across, F = 0.98 m/s^2) the density then grew
+        exponentially (e-folding ~1 ms) until the run failed at t ~ 0.03 s, while the
+        prescribed velocity in the density rate stays stable (docs/physics.md)."""
+        if k == WALL:
+            return wall_velocity
+        return v
 
     @wp.func
     def pair_vector(x_i: vec3, x_j: vec3, image: int, P: Params):
@@ -132,6 +148,7 @@ def build(config: KernelConfig):
         pressure: wp.array(dtype=scalar),
         kind: wp.array(dtype=wp.int32),
         mass: wp.array(dtype=scalar),
+        wall_velocity: wp.array(dtype=vec3),
         P: Params,
         offset: int,
         chunk: int,
@@ -139,8 +156,10 @@ def build(config: KernelConfig):
         accel: wp.array(dtype=vec3),
         accel_max: wp.array(dtype=scalar),
         interactions: wp.array(dtype=wp.int64),
+        concentration_gradient: wp.array(dtype=vec3),
     ):
-        """Continuity for every particle; momentum with Morris viscosity for fluid (one loop)."""
+        """Continuity for every particle; momentum with Morris viscosity and the particle
+        concentration gradient (for shifting) for fluid (one loop)."""
         i = wp.tid() + offset
         ki = kind[i]
         if ki == INACTIVE:
@@ -148,11 +167,14 @@ def build(config: KernelConfig):
         support2 = P.support * P.support
         x_i = x[i]
         v_i = v[i]
-        rho_i = P.rho0 + drho[i]
+        v_i_continuity = continuity_velocity(ki, v_i, wall_velocity[i])
+        drho_i = drho[i]
+        rho_i = P.rho0 + drho_i
         p_i = pressure[i]
         is_fluid = ki == FLUID
         rate = zero
         a = vec3()
+        grad_c = vec3()
         count = int(0)
         for n in range(counts[i]):
             entry = neighbours[i, n]
@@ -165,12 +187,16 @@ def build(config: KernelConfig):
             if r2 >= support2 or r2 == zero:
                 continue
             grad = grad_factor(r2, P.inv_h, P.kernel_norm) * x_ij
-            v_ij = v_i - v[j]
+            v_j = v[j]
+            v_ij = v_i - v_j
             m_j = mass[j]
-            rate += density_rate_pair(m_j, v_ij, grad)
+            rate += density_rate_pair(m_j, v_i_continuity - continuity_velocity(kj, v_j, wall_velocity[j]), grad)
             count += 1
             if is_fluid:
                 rho_j = P.rho0 + drho[j]
+                if kj == FLUID and P.density_diffusion > zero:
+                    rate += density_diffusion_pair(P.density_diffusion, drho_i, drho[j], m_j / rho_j, x_ij, r2, grad)
+                grad_c += concentration_gradient_pair(m_j, rho_j, grad)
                 a += pressure_pair(m_j, p_i, rho_i, pressure[j], rho_j, grad)
                 a += visc.morris_pair(m_j, P.mu, P.mu, rho_i, rho_j, x_ij, r2, P.eta2, grad, v_ij)
                 if kj == WALL and r2 < P.repulsion_cutoff * P.repulsion_cutoff:
@@ -180,6 +206,7 @@ def build(config: KernelConfig):
         if is_fluid:
             a += P.body_force
             accel[i] = a
+            concentration_gradient[i] = grad_c
             wp.atomic_max(accel_max, chunk, wp.length(a))
         else:
             accel[i] = vec3()
@@ -193,39 +220,54 @@ def build(config: KernelConfig):
         drho: wp.array(dtype=scalar),
         kind: wp.array(dtype=wp.int32),
         mass: wp.array(dtype=scalar),
+        wall_velocity: wp.array(dtype=vec3),
         P: Params,
         offset: int,
         drho_rate: wp.array(dtype=scalar),
         strain: wp.array(dtype=matd),
         interactions: wp.array(dtype=wp.int64),
+        concentration_gradient: wp.array(dtype=vec3),
     ):
-        """Continuity (eq. 8) and the strain rate (eq. 10) for every particle, one loop."""
+        """Continuity (eq. 8), the strain rate (eq. 10) and the concentration gradient (for
+        shifting) for every particle, one loop."""
         i = wp.tid() + offset
-        if kind[i] == INACTIVE:
+        ki = kind[i]
+        if ki == INACTIVE:
             return
         support2 = P.support * P.support
         x_i = x[i]
         v_i = v[i]
+        v_i_continuity = continuity_velocity(ki, v_i, wall_velocity[i])
+        drho_i = drho[i]
+        diffuse = ki == FLUID and P.density_diffusion > zero
         rate = zero
         eps = matd()
+        grad_c = vec3()
         count = int(0)
         for n in range(counts[i]):
             entry = neighbours[i, n]
             j = entry >> 2
-            if kind[j] == INACTIVE:
+            kj = kind[j]
+            if kj == INACTIVE:
                 continue
             x_ij = pair_vector(x_i, x[j], entry & 3, P)
             r2 = wp.dot(x_ij, x_ij)
             if r2 >= support2 or r2 == zero:
                 continue
             grad = grad_factor(r2, P.inv_h, P.kernel_norm) * x_ij
-            v_ij = v_i - v[j]
+            v_j = v[j]
+            v_ij = v_i - v_j
             m_j = mass[j]
-            rate += density_rate_pair(m_j, v_ij, grad)
-            eps += visc.strain_pair(m_j / (P.rho0 + drho[j]), -v_ij, grad)
+            rate += density_rate_pair(m_j, v_i_continuity - continuity_velocity(kj, v_j, wall_velocity[j]), grad)
+            rho_j = P.rho0 + drho[j]
+            if diffuse and kj == FLUID:
+                rate += density_diffusion_pair(P.density_diffusion, drho_i, drho[j], m_j / rho_j, x_ij, r2, grad)
+            eps += visc.strain_pair(m_j / rho_j, -v_ij, grad)
+            grad_c += concentration_gradient_pair(m_j, rho_j, grad)
             count += 1
         drho_rate[i] = rate
         strain[i] = eps
+        concentration_gradient[i] = grad_c
         interactions[i] = wp.int64(count)
 
     @wp.kernel

@@ -31,6 +31,9 @@ def param_struct(scalar):
         body_force: vec3  # F of eq. 9 [m/s^2]
         repulsion_strength: scalar  # D of eq. 12 [m^2/s^2]
         repulsion_cutoff: scalar  # r0 of eq. 12 [m]
+        density_diffusion: scalar  # delta h c0 of the density diffusion term; 0: none [m^2/s]
+        shifting_coefficient: scalar  # A of the particle shift -A h |v| dt grad C; 0: no shifting [-]
+        shift_max: scalar  # cap on one step's shift [m]
         eta2: scalar  # eta^2 = morris_regularisation h^2 (0.01 h^2), Morris's regularisation of 1/r^2 [m^2]
         x_min: scalar  # periodic box along x: lower end [m]
         period: scalar  # periodic box length L_x [m]; 0 when not periodic
