@@ -276,3 +276,30 @@ def test_intersection_sections_sit_mid_way_along_each_straight_branch(cases):
             inward = np.array([0.2, 0.8]) * wl
             s_fit = s_lo + inward if b in ("left", "down") else s_hi - inward     # ports at s_lo / s_hi
             assert (s_fit > s_lo).all() and (s_fit < s_hi).all(), (name, b)
+
+
+def test_study_records_a_failed_run_and_goes_on(monkeypatch, tmp_path):
+    """An unstable run becomes a row with its error; the other runs still give rows, and
+    on_row sees the table grow (the CLI rewrites the files there, so nothing is lost)."""
+    from warpsph.errors import InstabilityError
+
+    real = fs.run_case
+    calls = []
+
+    def flaky(case, **kw):
+        calls.append(case.info["alpha_deg"])
+        if len(calls) == 1:
+            raise InstabilityError("non-finite v at particle 7 (test)")
+        return real(case, **kw)
+
+    monkeypatch.setattr(fs, "run_case", flaky)
+    seen = []
+    rows = fs.intersection_study(alphas=(0.0, 45.0), reynolds=(1.0,), dx=0.5e-3 / N, n_steps=20, samples=2, threads=1, log=None,
+                                 on_row=lambda r: seen.append(len(r)))
+    assert seen == [1, 2]
+    assert rows[0]["error"].startswith("InstabilityError: non-finite v at particle 7")
+    assert rows[0]["alpha_deg"] == 0.0 and "share_right_sph" not in rows[0]
+    assert "error" not in rows[1] and np.isfinite(rows[1]["share_right_sph"])
+    j, c = fs.write_table(rows, tmp_path, "intersections")
+    assert "error" in c.read_text().splitlines()[0]
+    assert fs.plot_study(rows, "intersections", tmp_path) is not None  # failed rows are skipped, not plotted

@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import CapacityError, InstabilityError
 from . import analytic, open_validation
 
 STUDIES = ("varying-aperture", "intersections")
@@ -195,7 +196,8 @@ def run_case(case, t_end: float | None = None, n_steps: int | None = None, sampl
     rates, rates_window = {}, {}
     rho0 = case.params.fluid.density
     if len(history) >= 2 and history[-1]["mass_crossed"]:
-        h0, h1 = history[len(history) // 2], history[-1]        # the second half of the run
+        # the second half of the run (with two samples: from the first)
+        h0, h1 = history[min(len(history) // 2, len(history) - 2)], history[-1]
         dt = h1["time"] - h0["time"]
         rates = {n: (h1["mass_crossed"][n] - h0["mass_crossed"][n]) / (rho0 * dt) for n in h1["mass_crossed"]}
     # the averaging window itself (the sample before the last `average` to the last): the
@@ -278,11 +280,14 @@ def _cases():
 
 def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 50, 100, 230), dx=2.5e-5,
                            t_end=None, n_steps=None, samples=20, device="cpu", threads=None, log=print,
-                           **case_kwargs) -> list[dict]:
+                           on_row=None, **case_kwargs) -> list[dict]:
     """Mean velocity vs Re beside the cubic law for the eq. 17 fracture at each amplitude a.
 
     For each target Re (of the cubic law at e = 0.75 mm: Re = v e / nu), the gradient
     J = 12 nu v / (g e^2) drives the flow as a body force; SPH gives q. Rows: see the module doc.
+    A run that goes unstable (InstabilityError, CapacityError) gives a row with its ``error``
+    and the study goes on; ``on_row(rows)`` is called after every row (the CLI rewrites the
+    table there, so a stopped study keeps what it finished).
     """
     fracture = _cases()
     rows = []
@@ -297,8 +302,14 @@ def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 
             if log:
                 log(f"varying aperture a = {a:g} m, Re = {re:g}: J = {gradient:.4g}, "
                     f"{len(case.particles)} particles")
-            r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
-                         n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
+            try:
+                r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
+                             n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
+            except RUN_FAILURES as exc:
+                rows.append(_failed_row({"a": a, "dx": dx, "re_target": re, "gradient": gradient}, exc, log))
+                if on_row:
+                    on_row(rows)
+                continue
             q = r["flow_rate"]
             v = q / e
             e_h = analytic.hydraulic_aperture(q, gradient, rho, rho * nu) if q > 0 else float("nan")
@@ -316,15 +327,29 @@ def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 
                 "section_spread": r["section_spread"], "fluid_change": r["fluid_change"], "dp_dx_sph": r["pressure"]["channel"]["gradient"],
                 "steady": r["steady"], "time": r["time"], "steps": r["steps"], "wall_s": r["wall_s"],
             })
+            if on_row:
+                on_row(rows)
     return rows
 
 
+#: a run that fails this way is recorded as a row with its error; the study goes on
+RUN_FAILURES = (InstabilityError, CapacityError)
+
+
+def _failed_row(keys: dict, exc: Exception, log) -> dict:
+    if log:
+        log(f"  run failed ({type(exc).__name__}): {exc}")
+    return {**keys, "error": f"{type(exc).__name__}: {exc}"}
+
+
 def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100), dx=2.5e-5, t_end=None,
-                       n_steps=None, samples=20, device="cpu", threads=None, log=print, **case_kwargs) -> list[dict]:
+                       n_steps=None, samples=20, device="cpu", threads=None, log=print, on_row=None,
+                       **case_kwargs) -> list[dict]:
     """Outflow per branch, its share and the branch hydraulic apertures for the orthogonal
     (alpha = 0) and asymmetric intersections, beside the fracture-network model.
 
-    Re = v_in w / nu of each inlet (w = 0.5 mm by default); both inlets at v_in.
+    Re = v_in w / nu of each inlet (w = 0.5 mm by default); both inlets at v_in. Failed runs
+    and ``on_row`` as in :func:`varying_aperture_study`.
     """
     fracture = _cases()
     rows = []
@@ -342,8 +367,14 @@ def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100)
             if log:
                 log(f"intersection alpha = {alpha:g}, Re = {re:g}: v_in = {v_in:.4g} m/s, "
                     f"{len(case.particles)} particles")
-            r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
-                         n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
+            try:
+                r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
+                             n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
+            except RUN_FAILURES as exc:
+                rows.append(_failed_row({"alpha_deg": float(alpha), "dx": dx, "re": re, "v_in": v_in}, exc, log))
+                if on_row:
+                    on_row(rows)
+                continue
             row = intersection_row(case, r, alpha, re, v_in, rho, mu)
             row["history"] = r["history"]          # JSON only (write_table leaves lists out of the CSV)
             rows.append(row)
@@ -351,6 +382,8 @@ def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100)
                 log(f"  share right/up: SPH {row['share_right_sph']:.3f}/{row['share_up_sph']:.3f}, "
                     f"network {row['share_right_network']:.3f}/{row['share_up_network']:.3f}; "
                     f"balance {row['balance']:+.3f}")
+            if on_row:
+                on_row(rows)
     return rows
 
 
@@ -427,6 +460,7 @@ def plot_study(rows: list[dict], study: str, out_dir) -> list[Path]:
     outflow branch beside the network model, Figs. 6 and 9)."""
     from ..io import plots
 
+    rows = [r for r in rows if "error" not in r]  # failed runs have no values to plot
     out = Path(out_dir)
     written = []
     if study == "varying-aperture":
@@ -473,18 +507,22 @@ def main(argv=None) -> int:
     ap.add_argument("--threads", type=int)
     ap.add_argument("--plot", action="store_true", help="also write the mean-velocity figures (PNG)")
     args = ap.parse_args(argv)
-    common = dict(dx=args.dx, t_end=args.t_end, n_steps=args.steps, samples=args.samples, device=args.device,
-                  threads=args.threads, scheme=args.scheme)
     t0 = time.perf_counter()
+    name = "varying_aperture" if args.study == "varying-aperture" else "intersections"
+
+    def meta(complete: bool) -> dict:
+        return {"study": args.study, "argv": sys.argv if argv is None else list(argv),
+                "wall_s": time.perf_counter() - t0, "dx": args.dx, "scheme": args.scheme, "device": args.device,
+                "complete": complete}
+
+    common = dict(dx=args.dx, t_end=args.t_end, n_steps=args.steps, samples=args.samples, device=args.device,
+                  threads=args.threads, scheme=args.scheme,
+                  on_row=lambda rows: write_table(rows, args.out, name, meta(False)))
     if args.study == "varying-aperture":
         rows = varying_aperture_study(args.a, args.re or [1, 10, 50, 100, 230], **common)
-        name = "varying_aperture"
     else:
         rows = intersection_study(args.alpha, args.re or [1, 10, 50, 100], **common)
-        name = "intersections"
-    meta = {"study": args.study, "argv": sys.argv if argv is None else list(argv), "wall_s": time.perf_counter() - t0,
-            "dx": args.dx, "scheme": args.scheme, "device": args.device}
-    j, c = write_table(rows, args.out, name, meta)
+    j, c = write_table(rows, args.out, name, meta(True))
     print(f"wrote {j} and {c}")
     if args.plot:
         for path in plot_study(rows, args.study, args.out):
