@@ -219,6 +219,20 @@ def density_diffusion(x, drho, m, rho, kind, h, coefficient, name="gaussian", di
     return coefficient * 2.0 * np.einsum("j,ij,ij->i", vol, drho[:, None] - drho[None, :], term)
 
 
+def summation_density(x, drho, m, kind, h, rho0, name="gaussian", dim=2, periodic_x=None):
+    """drho of the density re-initialisation: sum_j m_j W_ij - rho0 (j = i included, all active j)
+    for FLUID rows; other rows keep ``drho``."""
+    w = w_matrix(x, h, name, dim, periodic_x, kind)
+    _, r = pair_vectors(x, periodic_x)
+    w = np.where(r > 0, w, 0.0)  # self term added below, once
+    m = np.asarray(m, np.float64)
+    total = w @ m + m * kernel_w(np.zeros(1), h, name, dim)[0]
+    out = np.array(drho, dtype=np.float64)
+    fluid = np.asarray(kind) == FLUID
+    out[fluid] = total[fluid] - rho0
+    return out
+
+
 def concentration_gradient(x, m, rho, kind, h, name="gaussian", dim=2, periodic_x=None):
     """grad C_i = sum_j (m_j / rho_j) grad_i W_ij over all active j (the shifting gradient)."""
     g = grad_w(x, h, name, dim, periodic_x, kind)

@@ -29,7 +29,7 @@ class Setup:
 
     def __init__(self, viscosity_model="morris", wall_velocity="extrapolated", precision="fp64", seed=0,
                  repulsion_strength=0.0, body_force=0.0, threads=1, capacity=None, jitter=0.1,
-                 plate_velocity=0.0, kernel="gaussian", density_diffusion=0.0, shifting=0.0):
+                 plate_velocity=0.0, kernel="gaussian", density_diffusion=0.0, shifting=0.0, density_reinit_every=0):
         ch = R.channel(N_ACROSS, N_ALONG, GAP, kernel=kernel, n_layers=4 if kernel == "gaussian" else None)
         self.ch, self.dx, self.h = ch, ch.dx, ch.h
         rng = np.random.default_rng(seed)
@@ -48,7 +48,7 @@ class Setup:
         numerics = NumericsParams(dx=ch.dx, kernel=kernel, viscosity_model=viscosity_model,
                                   wall_velocity=wall_velocity, precision=precision,
                                   repulsion_strength=repulsion_strength, density_diffusion=density_diffusion,
-                                  shifting_coefficient=shifting)
+                                  shifting_coefficient=shifting, density_reinit_every=density_reinit_every)
         scales = FlowScales(velocity=V_SCALE, length=GAP, body_force=2e-4)
         L = ch.periodic_x[1]
         self.params = resolve(fluid, numerics, scales, body_force=(body_force, 0.0, 0.0), periodic_x=(0.0, L))
@@ -217,6 +217,44 @@ def test_concentration_gradient(morris_extrapolated):
     lattice.set_drho(np.zeros(lattice.n))
     g = lattice.run()["concentration_gradient"][fluid]
     assert np.max(np.abs(g)) < 1e-9 * np.max(np.abs(ref["concentration_gradient"][fluid]))
+
+
+def test_summation_density(morris_extrapolated):
+    """The re-initialisation sum: sum_j m_j W_ij - rho0 for the fluid (self included), the
+    others' drho kept; on the perturbed lattice it differs from drho by percent-level amounts."""
+    s = morris_extrapolated
+    s.set_v(s.v0)
+    s.set_drho(s.drho0)
+    s.solver.launch_summation_density()
+    got = s.solver.drho_rate.numpy()[: s.n].astype(np.float64)
+    x = s.state.x.numpy()[: s.n].astype(np.float64)
+    ref = R.summation_density(x, s.drho0, s.m, s.kind, s.h, RHO0, s.kernel, 2, s.ch.periodic_x)
+    fluid = s.kind == FLUID
+    assert np.max(np.abs(ref[fluid])) > 1.0  # the jittered lattice: ~1 % of rho0, not roundoff
+    assert np.max(np.abs(got - ref)) < 1e-9 * RHO0
+    np.testing.assert_array_equal(got[~fluid], s.drho0[~fluid])
+
+
+def test_density_reinit_every_replaces_fluid_density():
+    """With density_reinit_every = 2 the second step ends with the fluid's drho equal to the
+    sum at the new positions (and the pressures their EOS); the first step does not."""
+    s = Setup("morris", "extrapolated", density_reinit_every=2)
+    s.set_v(s.v0)
+    s.solver.step()
+    n = s.n
+    fluid = s.kind == FLUID
+    pk = (s.kernel, 2, s.ch.periodic_x)
+
+    def summed():
+        x = s.state.x.numpy()[:n].astype(np.float64)
+        return R.summation_density(x, s.state.drho.numpy()[:n], s.m, s.kind, s.h, RHO0, *pk)
+
+    assert np.max(np.abs(s.state.drho.numpy()[:n][fluid] - summed()[fluid])) > 1e-3
+    s.solver.step()
+    drho = s.state.drho.numpy()[:n]
+    assert np.max(np.abs(drho[fluid] - summed()[fluid])) < 1e-9 * RHO0
+    np.testing.assert_allclose(s.state.pressure.numpy()[:n], R.pressure(drho, RHO0, s.params.bulk_modulus),
+                               rtol=1e-12, atol=1e-15)
 
 
 def test_extrapolated_wall_velocity(morris_extrapolated):

@@ -57,6 +57,8 @@ def test_fluid_rejects(kwargs, name):
     (dict(dx=1e-4, shifting_coefficient=-1.0), "numerics.shifting_coefficient"),
     (dict(dx=1e-4, shifting_coefficient=NAN), "numerics.shifting_coefficient"),
     (dict(dx=1e-4, shift_max_fraction=-0.1), "numerics.shift_max_fraction"),
+    (dict(dx=1e-4, density_reinit_every=-1), "numerics.density_reinit_every"),
+    (dict(dx=1e-4, density_reinit_every=2.5), "numerics.density_reinit_every"),
 ])
 def test_numerics_rejects(kwargs, name):
     with pytest.raises(ParameterError, match=name.replace(".", r"\.")):

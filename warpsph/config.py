@@ -188,6 +188,7 @@ _SCHEMA = {
         "density_diffusion": _F("float", "nonneg"),
         "shifting_coefficient": _F("float", "nonneg"),
         "shift_max_fraction": _F("float", "nonneg"),
+        "density_reinit_every": _F("int", "nonneg"),
     },
     "run": {
         "end_time": _F("float", "positive", required=True),

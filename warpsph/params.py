@@ -126,6 +126,8 @@ class NumericsParams:
         al. 2012; Skillen et al. 2013's velocity scaling); 0 switches it off. The default
         scheme uses 5, the paper scheme 0 (SCHEME_SHIFTING; docs/physics.md).
     shift_max_fraction: one step's shift is capped at this fraction of dx.
+    density_reinit_every: every this many steps the fluid densities are replaced by the SPH
+        sum sum_j m_j W_ij (walls and layers included); 0 (default): never.
     """
 
     dx: float
@@ -144,6 +146,7 @@ class NumericsParams:
     density_diffusion: float = 0.0
     shifting_coefficient: float = SCHEME_SHIFTING["default"]
     shift_max_fraction: float = 0.1
+    density_reinit_every: int = 0
 
     def __post_init__(self):
         _positive("numerics.dx", self.dx)
@@ -168,6 +171,10 @@ class NumericsParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ParameterError(f"numerics.{name} must be a number >= 0, got {value!r}")
+        if isinstance(self.density_reinit_every, bool) or not isinstance(self.density_reinit_every, int) \
+                or self.density_reinit_every < 0:
+            raise ParameterError(f"numerics.density_reinit_every must be an integer >= 0 (steps; 0: never), "
+                                 f"got {self.density_reinit_every!r}")
         if self.neighbour_skin is not None and (not math.isfinite(self.neighbour_skin) or self.neighbour_skin < 0):
             raise ParameterError(f"numerics.neighbour_skin must be >= 0, got {self.neighbour_skin!r}")
 

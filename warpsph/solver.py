@@ -129,6 +129,10 @@ class Solver:
                 k.extrapolate_wall_velocity, n, lambda o, c: [nb, nbc, s.x, s.kind, m.wall_velocity, P, o, s.v]
             )
         self.launch_pressure = rec(k.update_pressure, n, lambda o, c: [s.drho, s.kind, P, o, s.pressure])
+        # density re-initialisation: the sum is written to drho_rate (free after the corrector)
+        self.launch_summation_density = rec(
+            k.summation_density, n, lambda o, c: [nb, nbc, s.x, s.drho, s.kind, m.mass, P, o, self.drho_rate]
+        )
 
         def rate_launches(accel_max):
             if numerics.viscosity_model == "morris":
@@ -197,6 +201,13 @@ class Solver:
         before each evaluation; probes call it so they read the current wall model)."""
         if self.launch_walls is not None:
             self.launch_walls()
+
+    def reinitialise_density(self) -> None:
+        """Fluid densities from the SPH sum sum_j m_j W_ij (``NumericsParams.density_reinit_every``),
+        and the pressures from them."""
+        self.launch_summation_density()
+        wp.copy(self.state.drho, self.drho_rate)
+        self.launch_pressure()
 
     def _rebuild(self) -> None:
         self.launch_wrap()
@@ -271,6 +282,9 @@ class Solver:
             wp.capture_launch(graphs[1])
         else:
             self._second_half()
+        every = self.params.numerics.density_reinit_every
+        if every and (self.state.step + 1) % every == 0:
+            prof("density_reinit", self.reinitialise_density)
         for hook in self.step_hooks:
             prof("boundaries", hook, self, dt)
         if self.use_graphs and self._graphs is None and not self.stage_hooks:

@@ -320,6 +320,41 @@ def build(config: KernelConfig):
         wp.atomic_max(accel_max, chunk, wp.length(a))
 
     @wp.kernel
+    def summation_density(
+        neighbours: wp.array2d(dtype=wp.int32),
+        counts: wp.array(dtype=wp.int32),
+        x: wp.array(dtype=vec3),
+        drho: wp.array(dtype=scalar),
+        kind: wp.array(dtype=wp.int32),
+        mass: wp.array(dtype=scalar),
+        P: Params,
+        offset: int,
+        drho_out: wp.array(dtype=scalar),
+    ):
+        """drho_out_i = sum_j m_j W_ij - rho0 (j = i included, every active j) for fluid; the
+        other kinds copy drho. The density re-initialisation of ``NumericsParams.density_reinit_every``:
+        continuity only sees velocities, so where the particles thin out (or crowd) without a
+        velocity divergence the SPH sum does, its density drifts from the particles' own."""
+        i = wp.tid() + offset
+        if kind[i] != FLUID:
+            drho_out[i] = drho[i]
+            return
+        support2 = P.support * P.support
+        x_i = x[i]
+        total = mass[i] * W(zero, P.inv_h, P.kernel_norm)
+        for n in range(counts[i]):
+            entry = neighbours[i, n]
+            j = entry >> 2
+            if kind[j] == INACTIVE:
+                continue
+            d = pair_vector(x_i, x[j], entry & 3, P)
+            r2 = wp.dot(d, d)
+            if r2 >= support2 or r2 == zero:
+                continue
+            total += mass[j] * W(wp.sqrt(r2), P.inv_h, P.kernel_norm)
+        drho_out[i] = total - P.rho0
+
+    @wp.kernel
     def update_pressure(
         drho: wp.array(dtype=scalar),
         kind: wp.array(dtype=wp.int32),
@@ -341,6 +376,7 @@ def build(config: KernelConfig):
         strain_and_density_rate=strain_and_density_rate,
         momentum_strain=momentum_strain,
         update_pressure=update_pressure,
+        summation_density=summation_density,
         pressure_of=pressure_of,
         pair_vector=pair_vector,
         image_point=image_point,
