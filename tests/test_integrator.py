@@ -185,3 +185,28 @@ def test_poiseuille_matches_morris_series(poiseuille_profiles, precision):
     err = np.linalg.norm(u - exact) / np.linalg.norm(exact)
     assert err < 0.01, err
     assert np.max(exact) > 0.15 * 2.5e-5  # the flow has started: the test is not of a fluid at rest
+
+
+def test_check_finite_stops_a_run_that_is_no_longer_weakly_compressible():
+    """A fluid density 15 % off rho0 (the sound speed is sized for 1 %) and a collapsed force
+    step (eq. 13 far below the static limits) each raise InstabilityError saying what and where."""
+    from warpsph.errors import InstabilityError
+
+    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8), threads=1)
+    try:
+        sim.check_finite()  # the fresh state passes
+        drho = sim.state.drho.numpy()
+        fluid = np.flatnonzero(sim.state.kind.numpy() == FLUID)
+        drho[fluid[3]] = 0.15 * RHO0
+        wp.copy(sim.state.drho, wp.array(drho, dtype=sim.state.drho.dtype, device="cpu"))
+        with pytest.raises(InstabilityError, match=rf"deviates by 15\.0% of rho0 at particle {fluid[3]}"):
+            sim.check_finite()
+        drho[fluid[3]] = 0.0
+        wp.copy(sim.state.drho, wp.array(drho, dtype=sim.state.drho.dtype, device="cpu"))
+        static = min(sim.params.viscous_dt_limit, sim.params.acoustic_dt_limit)
+        # |a| such that 0.25 sqrt(h/|a|) = static / 1000
+        sim.solver.accel_max = sim.params.smoothing_length * (0.25 / (static * 1e-3)) ** 2
+        with pytest.raises(InstabilityError, match="time step collapsed"):
+            sim.check_finite()
+    finally:
+        sim.close()
