@@ -364,8 +364,8 @@ def test_wavy_inlet_body_force_keeps_the_fluid(wavy_inlet_run):
 
 
 @pytest.mark.xfail(strict=True, reason="known residual leak: over the second half the outlet removes "
-                   "~25% more mass than the inlet brings in (0.87 before geometry's wall-following fill, "
-                   "0.80 after); see docs/open_boundaries.md, Limits")
+                   "~25% more mass than the inlet brings in (in/out 0.87 before geometry's wall-following fill, "
+                   "0.80 after, 0.81 with the 2026-12-13 continuity/shifting scheme); see docs/open_boundaries.md, Limits")
 def test_wavy_inlet_body_force_mass_balance(wavy_inlet_run):
     """Crossed mass in vs out over the second half within 15%, mean layer fluxes within 25%."""
     _, _, crossed, fluxes = wavy_inlet_run
