@@ -74,7 +74,7 @@ def build(config: KernelConfig):
         return x_i, True
 
     @wp.func
-    def continuity_velocity(k: int, v: vec3, wall_velocity: vec3):
+    def continuity_velocity(k: int, index: int, v: vec3, wall_velocity: wp.array(dtype=vec3)):
         """The velocity a particle has in the continuity equation: a wall dummy's prescribed
         (wall) velocity, whatever the dummy-velocity model gives it for the viscous term.
 
@@ -85,7 +85,7 @@ def build(config: KernelConfig):
         exponentially (e-folding ~1 ms) until the run failed at t ~ 0.03 s, while the
         prescribed velocity in the density rate stays stable (docs/physics.md)."""
         if k == WALL:
-            return wall_velocity
+            return wall_velocity[index]  # read only for walls: one load fewer per fluid pair
         return v
 
     @wp.func
@@ -167,7 +167,7 @@ def build(config: KernelConfig):
         support2 = P.support * P.support
         x_i = x[i]
         v_i = v[i]
-        v_i_continuity = continuity_velocity(ki, v_i, wall_velocity[i])
+        v_i_continuity = continuity_velocity(ki, i, v_i, wall_velocity)
         drho_i = drho[i]
         rho_i = P.rho0 + drho_i
         p_i = pressure[i]
@@ -190,7 +190,7 @@ def build(config: KernelConfig):
             v_j = v[j]
             v_ij = v_i - v_j
             m_j = mass[j]
-            rate += density_rate_pair(m_j, v_i_continuity - continuity_velocity(kj, v_j, wall_velocity[j]), grad)
+            rate += density_rate_pair(m_j, v_i_continuity - continuity_velocity(kj, j, v_j, wall_velocity), grad)
             count += 1
             if is_fluid:
                 rho_j = P.rho0 + drho[j]
@@ -237,7 +237,7 @@ def build(config: KernelConfig):
         support2 = P.support * P.support
         x_i = x[i]
         v_i = v[i]
-        v_i_continuity = continuity_velocity(ki, v_i, wall_velocity[i])
+        v_i_continuity = continuity_velocity(ki, i, v_i, wall_velocity)
         drho_i = drho[i]
         diffuse = ki == FLUID and P.density_diffusion > zero
         rate = zero
@@ -258,7 +258,7 @@ def build(config: KernelConfig):
             v_j = v[j]
             v_ij = v_i - v_j
             m_j = mass[j]
-            rate += density_rate_pair(m_j, v_i_continuity - continuity_velocity(kj, v_j, wall_velocity[j]), grad)
+            rate += density_rate_pair(m_j, v_i_continuity - continuity_velocity(kj, j, v_j, wall_velocity), grad)
             rho_j = P.rho0 + drho[j]
             if diffuse and kj == FLUID:
                 rate += density_diffusion_pair(P.density_diffusion, drho_i, drho[j], m_j / rho_j, x_ij, r2, grad)
