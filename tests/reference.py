@@ -233,10 +233,10 @@ def summation_density(x, drho, m, kind, h, rho0, name="gaussian", dim=2, periodi
     return out
 
 
-def concentration_gradient(x, m, rho, kind, h, name="gaussian", dim=2, periodic_x=None):
-    """grad C_i = sum_j (m_j / rho_j) grad_i W_ij over all active j (the shifting gradient)."""
+def concentration_gradient(x, m, rho0, kind, h, name="gaussian", dim=2, periodic_x=None):
+    """grad C_i = sum_j (m_j / rho0) grad_i W_ij over all active j (the shifting gradient)."""
     g = grad_w(x, h, name, dim, periodic_x, kind)
-    vol = np.asarray(m, np.float64) / np.asarray(rho, np.float64)
+    vol = np.asarray(m, np.float64) / rho0
     return np.einsum("j,ijk->ik", vol, g)
 
 
@@ -441,7 +441,7 @@ def pc_step(state: State, params: Params):
     dr1 = np.where(dens, 2.0 * drc - drn, drn)
     x1 = np.where(fl, 2.0 * xc - xn, xn)
     if P.shifting:
-        grad_c = concentration_gradient(xs, state.m, P.rho0 + drs, kind, P.h, P.kernel, P.dim, P.periodic_x)
+        grad_c = concentration_gradient(xs, state.m, P.rho0, kind, P.h, P.kernel, P.dim, P.periodic_x)
         x1 = np.where(fl, x1 + shift(grad_c, v1, dt, P.shifting, P.h, P.shift_max), x1)
     x1 = wrap_positions(x1, P.periodic_x)
     new = State(x1, v1, dr1, state.m.copy(), kind.copy(), state.v_wall.copy(),

@@ -121,7 +121,7 @@ class Setup:
             rate = rate + R.density_diffusion(x, drho, self.m, rho, self.kind, self.h,
                                               self.density_diffusion * self.h * self.params.sound_speed, **{
                                                   k: pk[k] for k in ("name", "dim", "periodic_x")})
-        grad_c = R.concentration_gradient(x, self.m, rho, self.kind, **pk)
+        grad_c = R.concentration_gradient(x, self.m, RHO0, self.kind, **pk)
         _, r = R.pair_vectors(x, self.ch.periodic_x)
         support = R.support_radius(self.h, self.kernel)
         pairs = ((r < support) & (r > 0)).sum(axis=1)
@@ -204,7 +204,7 @@ def test_density_diffusion():
 
 
 def test_concentration_gradient(morris_extrapolated):
-    """grad C = sum_j V_j grad W for the fluid (the shifting gradient), against the reference;
+    """grad C = sum_j (m_j / rho0) grad W for the fluid (the shifting gradient), against the reference;
     zero on the unperturbed lattice, where the dummies complete every support."""
     s = morris_extrapolated
     s.set_v(s.v0)

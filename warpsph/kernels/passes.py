@@ -196,7 +196,7 @@ def build(config: KernelConfig):
                 rho_j = P.rho0 + drho[j]
                 if kj == FLUID and P.density_diffusion > zero:
                     rate += density_diffusion_pair(P.density_diffusion, drho_i, drho[j], m_j / rho_j, x_ij, r2, grad)
-                grad_c += concentration_gradient_pair(m_j, rho_j, grad)
+                grad_c += concentration_gradient_pair(m_j, grad)
                 a += pressure_pair(m_j, p_i, rho_i, pressure[j], rho_j, grad)
                 a += visc.morris_pair(m_j, P.mu, P.mu, rho_i, rho_j, x_ij, r2, P.eta2, grad, v_ij)
                 if kj == WALL and r2 < P.repulsion_cutoff * P.repulsion_cutoff:
@@ -206,7 +206,7 @@ def build(config: KernelConfig):
         if is_fluid:
             a += P.body_force
             accel[i] = a
-            concentration_gradient[i] = grad_c
+            concentration_gradient[i] = grad_c / P.rho0
             wp.atomic_max(accel_max, chunk, wp.length(a))
         else:
             accel[i] = vec3()
@@ -263,11 +263,11 @@ def build(config: KernelConfig):
             if diffuse and kj == FLUID:
                 rate += density_diffusion_pair(P.density_diffusion, drho_i, drho[j], m_j / rho_j, x_ij, r2, grad)
             eps += visc.strain_pair(m_j / rho_j, -v_ij, grad)
-            grad_c += concentration_gradient_pair(m_j, rho_j, grad)
+            grad_c += concentration_gradient_pair(m_j, grad)
             count += 1
         drho_rate[i] = rate
         strain[i] = eps
-        concentration_gradient[i] = grad_c
+        concentration_gradient[i] = grad_c / P.rho0
         interactions[i] = wp.int64(count)
 
     @wp.kernel

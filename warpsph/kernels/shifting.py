@@ -7,7 +7,7 @@ configuration dissipates momentum (docs/open_boundaries.md, "Limits"). Shifting 
 fluid particle a small distance down the gradient of the particle concentration
 C_i = sum_j V_j W_ij, after each step:
 
-    delta_x_i = -D_i grad C_i,   grad C_i = sum_j (m_j / rho_j) grad_i W_ij,
+    delta_x_i = -D_i grad C_i,   grad C_i = sum_j (m_j / rho0) grad_i W_ij,
     D_i = A h |v_i| dt,
 
 capped at ``shift_max``. The displacement per unit distance travelled is A h |grad C|, so it
@@ -30,9 +30,11 @@ def build(scalar):
     vec3 = wp.types.vector(3, scalar)
 
     @wp.func
-    def concentration_gradient_pair(mass_j: scalar, rho_j: scalar, grad_w: vec3):
-        """(m_j / rho_j) grad_i W_ij [1/m]: one pair's part of grad C_i."""
-        return (mass_j / rho_j) * grad_w
+    def concentration_gradient_pair(mass_j: scalar, grad_w: vec3):
+        """m_j grad_i W_ij [kg/m^3 / m]: one pair's part of rho0 grad C_i (the caller divides the
+        sum by rho0 once: V_j = m_j / rho0 instead of m_j / rho_j saves a division per pair and
+        changes the shift by the density variation, ~1 %)."""
+        return mass_j * grad_w
 
     return concentration_gradient_pair
 
