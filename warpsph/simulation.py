@@ -85,29 +85,30 @@ class Simulation:
     def check_finite(self) -> None:
         """Raise InstabilityError naming the first particle with a non-finite field, a density
         far outside the weakly compressible range, or a collapsed time step."""
-        active = self.state.kind.numpy() != INACTIVE
-        for name in ("x", "v", "drho"):
-            values = getattr(self.state, name).numpy()
+        kind = self.state.kind.numpy()
+        active = kind != INACTIVE
+        fields = {name: getattr(self.state, name).numpy() for name in ("x", "v", "drho")}
+        x, drho = fields["x"], fields["drho"]
+        for name, values in fields.items():
             bad = active & ~np.isfinite(values.reshape(len(values), -1)).all(axis=1)
             if bad.any():
                 i = int(np.flatnonzero(bad)[0])
                 raise InstabilityError(
-                    f"non-finite {name} at particle {i} (kind {int(self.state.kind.numpy()[i])}, "
-                    f"position {self.state.x.numpy()[i][:2]}) at t = {self.time:.6g} s, step {self.steps}; "
+                    f"non-finite {name} at particle {i} (kind {int(kind[i])}, "
+                    f"position {x[i][:2]}) at t = {self.time:.6g} s, step {self.steps}; "
                     f"likely cause: time step too large for the sound speed or the forces "
                     f"(dt = {self.solver.last_dt:.3e} s, c0 = {self.params.sound_speed:.3e} m/s)"
                 )
         p = self.params
         delta = p.numerics.density_variation
-        drho = self.state.drho.numpy()
-        moving = active & (self.state.kind.numpy() == FLUID)
-        if moving.any():
-            i = int(np.flatnonzero(moving)[np.argmax(np.abs(drho[moving]))])
+        fluid = kind == FLUID
+        if fluid.any():
+            i = int(np.flatnonzero(fluid)[np.argmax(np.abs(drho[fluid]))])
             deviation = abs(float(drho[i])) / p.fluid.density
             if deviation > self.DENSITY_GUARD_FACTOR * delta:
                 raise InstabilityError(
                     f"fluid density deviates by {deviation:.1%} of rho0 at particle {i} (position "
-                    f"{self.state.x.numpy()[i][:2]}) at t = {self.time:.6g} s, step {self.steps}; the sound speed "
+                    f"{x[i][:2]}) at t = {self.time:.6g} s, step {self.steps}; the sound speed "
                     f"is sized for {delta:.0%}: the flow is no longer weakly compressible (numerically unstable "
                     f"or under-resolved: raise the resolution, or lower the velocity)"
                 )
