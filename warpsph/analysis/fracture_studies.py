@@ -302,13 +302,9 @@ def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 
             if log:
                 log(f"varying aperture a = {a:g} m, Re = {re:g}: J = {gradient:.4g}, "
                     f"{len(case.particles)} particles")
-            try:
-                r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
-                             n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
-            except RUN_FAILURES as exc:
-                rows.append(_failed_row({"a": a, "dx": dx, "re_target": re, "gradient": gradient}, exc, log))
-                if on_row:
-                    on_row(rows)
+            r = _run_or_record(case, {"a": a, "dx": dx, "re_target": re, "gradient": gradient}, rows, on_row,
+                               t_end=t_end, n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
+            if r is None:
                 continue
             q = r["flow_rate"]
             v = q / e
@@ -327,8 +323,7 @@ def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 
                 "section_spread": r["section_spread"], "fluid_change": r["fluid_change"], "dp_dx_sph": r["pressure"]["channel"]["gradient"],
                 "steady": r["steady"], "time": r["time"], "steps": r["steps"], "wall_s": r["wall_s"],
             })
-            if on_row:
-                on_row(rows)
+            _row_done(rows, on_row)
     return rows
 
 
@@ -336,10 +331,23 @@ def varying_aperture_study(a_values=(0.0, 5e-5, 1e-4, 1.5e-4), reynolds=(1, 10, 
 RUN_FAILURES = (InstabilityError, CapacityError)
 
 
-def _failed_row(keys: dict, exc: Exception, log) -> dict:
-    if log:
-        log(f"  run failed ({type(exc).__name__}): {exc}")
-    return {**keys, "error": f"{type(exc).__name__}: {exc}"}
+def _row_done(rows: list[dict], on_row) -> None:
+    if on_row:
+        on_row(rows)
+
+
+def _run_or_record(case, keys: dict, rows: list[dict], on_row, *, t_end, n_steps, log, **run_kwargs):
+    """run_case to ``t_end`` (default: default_end_time) or ``n_steps``; a run that fails with
+    one of RUN_FAILURES is appended to ``rows`` as ``keys`` plus its ``error`` and gives None."""
+    try:
+        return run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
+                        n_steps=n_steps, log=log, **run_kwargs)
+    except RUN_FAILURES as exc:
+        if log:
+            log(f"  run failed ({type(exc).__name__}): {exc}")
+        rows.append({**keys, "error": f"{type(exc).__name__}: {exc}"})
+        _row_done(rows, on_row)
+        return None
 
 
 def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100), dx=2.5e-5, t_end=None,
@@ -367,13 +375,9 @@ def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100)
             if log:
                 log(f"intersection alpha = {alpha:g}, Re = {re:g}: v_in = {v_in:.4g} m/s, "
                     f"{len(case.particles)} particles")
-            try:
-                r = run_case(case, t_end=(t_end or default_end_time(case)) if n_steps is None else None,
-                             n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
-            except RUN_FAILURES as exc:
-                rows.append(_failed_row({"alpha_deg": float(alpha), "dx": dx, "re": re, "v_in": v_in}, exc, log))
-                if on_row:
-                    on_row(rows)
+            r = _run_or_record(case, {"alpha_deg": float(alpha), "dx": dx, "re": re, "v_in": v_in}, rows, on_row,
+                               t_end=t_end, n_steps=n_steps, samples=samples, device=device, threads=threads, log=log)
+            if r is None:
                 continue
             row = intersection_row(case, r, alpha, re, v_in, rho, mu)
             row["history"] = r["history"]          # JSON only (write_table leaves lists out of the CSV)
@@ -382,8 +386,7 @@ def intersection_study(alphas=(0.0, 30.0, 45.0, 60.0), reynolds=(1, 10, 50, 100)
                 log(f"  share right/up: SPH {row['share_right_sph']:.3f}/{row['share_up_sph']:.3f}, "
                     f"network {row['share_right_network']:.3f}/{row['share_up_network']:.3f}; "
                     f"balance {row['balance']:+.3f}")
-            if on_row:
-                on_row(rows)
+            _row_done(rows, on_row)
     return rows
 
 
