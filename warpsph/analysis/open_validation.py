@@ -21,12 +21,11 @@ from __future__ import annotations
 
 import math
 import time
-import traceback
 
 import numpy as np
 
 from . import analytic
-from .validation import validate_channel, write_json_atomic
+from .validation import record_error, validate_channel, write_json_atomic
 
 #: the paper's gradients dh/dx (section 4.2; "seven sets", six listed, 0.005 completes them)
 PAPER_GRADIENTS = (0.0005, 0.001, 0.005, 0.01, 0.05, 0.1, 0.5)
@@ -271,9 +270,7 @@ def validate_parallel_plate(gradients=(0.001, 0.01), json_path=None, log=print, 
         save()
         return result
     except BaseException as exc:
-        result["error"] = f"{type(exc).__name__}: {exc}"
-        if not isinstance(exc, (KeyboardInterrupt, ParameterError)):
-            result["traceback"] = traceback.format_exc(limit=5)
+        record_error(result, exc)
         save()
         raise
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ParameterError
 from . import analytic
 
 #: the paper's sampling times [s] (Fig. 2); "steady" is added at analytic.steady_time(tol)
@@ -88,7 +89,6 @@ def validate_channel(
     open boundaries' particle counts and port fluxes); the run-level dict updates the result.
     """
     from .. import cases
-    from ..params import ParameterError
     from ..simulation import Simulation
 
     if builders is None:
@@ -151,15 +151,21 @@ def validate_channel(
         save()
         return result
     except BaseException as exc:
-        result["error"] = f"{type(exc).__name__}: {exc}"
+        record_error(result, exc)
         result["wall_time_s"] = time.perf_counter() - start
-        if not isinstance(exc, (KeyboardInterrupt, ParameterError)):
-            result["traceback"] = traceback.format_exc(limit=5)
         save()
         raise
     finally:
         if sim is not None:
             sim.close()
+
+
+def record_error(result: dict, exc: BaseException) -> None:
+    """Put a stopped run's error into its result dict (with a short traceback, except for an
+    interrupt or a parameter error, whose message says it all), before the JSON is saved."""
+    result["error"] = f"{type(exc).__name__}: {exc}"
+    if not isinstance(exc, (KeyboardInterrupt, ParameterError)):
+        result["traceback"] = traceback.format_exc(limit=5)
 
 
 def plot_ready(profiles: list[dict]) -> list[dict]:
