@@ -179,11 +179,23 @@ def bad_case_tables(draw):
     return case
 
 
+def documented_as_taking_zero(builder: str, key: str) -> bool:
+    """Whether the builder's docstring gives the argument's range as ">= 0"."""
+    doc = inspect.getdoc(CASES[builder].builder) or ""
+    return any(line.strip().startswith(f"{key}:") and ">= 0" in line for line in doc.splitlines())
+
+
 def accepted(case: dict) -> bool:
-    """Values a builder rightly takes although the strategy drew them as 'bad': a zero gradient
-    for the velocity-driven polyline case (its default)."""
-    return case["builder"] == "polyline_fracture" and case.get("gradient") == 0 \
-        and not isinstance(case.get("gradient"), bool)
+    """Values a builder rightly takes although the strategy drew them as 'bad': zero where the
+    builder documents the argument as >= 0 (an amplitude a = 0 is the parallel plates, alpha_deg
+    = 0 the orthogonal intersection, seed 0 a seed), and a zero gradient for the
+    velocity-driven polyline case (its default)."""
+    def is_zero(key):
+        return case.get(key) == 0 and not isinstance(case.get(key), bool)
+
+    if case["builder"] == "polyline_fracture" and is_zero("gradient"):
+        return True
+    return any(is_zero(key) and documented_as_taking_zero(case["builder"], key) for key in case if key != "builder")
 
 
 @settings(max_examples=150, deadline=None)
