@@ -416,5 +416,27 @@ __all__ = [
     "kernel_dwdr", "periodic_axes", "min_image", "wrap_positions", "pair_vectors", "w_matrix", "grad_w",
     "pressure", "wall_velocity", "density_rate", "density_diffusion", "summation_density",
     "concentration_gradient", "shift", "strain_rate", "acceleration", "time_step", "profile",
-    "layer_fit", "shepard_density",
+    "layer_fit", "shepard_density", "port_volume_weight", "open_weighted_volume",
 ]
+
+
+def port_volume_weight(x, ports, dx):
+    """The weight of ``kernels/open_volume.py`` for points x (N, 2|3): 1 inside the domain,
+    clamp(1/2 - s_out/dx, 0, 1) within a port's layers or one dx inside it (s_out: the distance
+    outward across the segment; ports: ``OpenPort``s with ``depth`` [m] set on each)."""
+    x = np.asarray(x, dtype=np.float64)[:, :2]
+    w = np.ones(len(x))
+    for port in ports:
+        s, t = port.coords(x)
+        tol = 1e-6 * port.width
+        s_out = -s if port.kind == "inlet" else s
+        near = (t >= -tol) & (t <= port.width + tol) & (s_out > -dx) & (s_out < port.depth + dx)
+        w[near] = np.minimum(w[near], np.clip(0.5 - s_out[near] / dx, 0.0, 1.0))
+    return w
+
+
+def open_weighted_volume(x, mass, drho, kind, rho0, ports, dx):
+    """sum_i w_i m_i / (rho0 + drho_i) over FLUID, ENTRY and EXIT particles (kernels/open_volume.py)."""
+    sel = (kind == FLUID) | (kind == ENTRY) | (kind == EXIT)
+    w = port_volume_weight(x[sel], ports, dx)
+    return float(np.sum(w * mass[sel] / (rho0 + drho[sel])))

@@ -367,16 +367,19 @@ def test_wavy_inlet_body_force_keeps_the_fluid(wavy_inlet_run):
     segment; copied from one dx inside, where the channel has widened, the layers fed the
     domain at the slower velocity of the wider section, the deficit made a suction at the inlet
     and the inflow there reversed. Measured (CPU): before, fluid 356 -> 308 (-13.5%); after,
-    -2.8%. Tolerance: the count within 5%."""
+    -2.8%; with the volume correction (kernels/open_volume.py) -0.3% at 0.61 s. Tolerance: the
+    count within 5%."""
     n0, counts, _, _ = wavy_inlet_run
     assert min(counts) >= 0.95 * n0, (n0, counts)
 
 
-@pytest.mark.xfail(strict=True, reason="known residual leak: over the second half the outlet removes "
-                   "~25% more mass than the inlet brings in (in/out 0.87 before geometry's wall-following fill, "
-                   "0.80 after, 0.81 with the 2026-12-13 continuity/shifting scheme); see docs/open_boundaries.md, Limits")
 def test_wavy_inlet_body_force_mass_balance(wavy_inlet_run):
-    """Crossed mass in vs out over the second half within 15%, mean layer fluxes within 25%."""
+    """Crossed mass in vs out over the second half within 15%, mean layer fluxes within 25%.
+    Without the volume correction the outlet removed ~25% more than the inlet brought in
+    (in/out 0.81 at 0.61 s, layer fluxes 0.59 / 0.74 mm^2/s): the continuity equation's bias in
+    this non-parallel flow, pushed out through the ports (docs/open_boundaries.md, "The outlet
+    drain"); with it, 36 / 36 particles and 0.681 / 0.674 mm^2/s. The 1% of issue 12 is the
+    slow test below (over this window one particle is 3% of the crossings)."""
     _, _, crossed, fluxes = wavy_inlet_run
     mid, end = crossed[9], crossed[-1]
     q_in, q_out = end["left"] - mid["left"], end["right"] - mid["right"]
@@ -384,3 +387,27 @@ def test_wavy_inlet_body_force_mass_balance(wavy_inlet_run):
     f_in = np.mean([f["left"] for f in fluxes[10:]])
     f_out = np.mean([f["right"] for f in fluxes[10:]])
     assert f_in == pytest.approx(f_out, rel=0.25), (f_in, f_out)
+
+
+@pytest.mark.slow
+def test_wavy_inlet_body_force_mass_balance_long():
+    """Issue 12's criterion: crossed mass in vs out within 1%, over 1.2-2.4 s of the same case
+    (~150 particles cross each port in that window, so one particle is 0.7%), and the fluid's
+    count within 1% of its start at every sample."""
+    from warpsph.cases import varying_aperture_case
+
+    sim = Simulation(varying_aperture_case(a=1.0e-4, gradient=3.0e-3, n_across=10), threads=2)
+    try:
+        rt = sim.boundaries
+        n0 = rt.counts()["fluid"]
+        counts, crossed = [], []
+        for k in range(1, 41):
+            sim.advance_to(0.06 * k)
+            counts.append(rt.counts()["fluid"])
+            crossed.append(rt.mass_crossed_by_port())
+    finally:
+        sim.close()
+    q_in = crossed[-1]["left"] - crossed[19]["left"]
+    q_out = crossed[-1]["right"] - crossed[19]["right"]
+    assert q_in == pytest.approx(q_out, rel=0.01), (q_in, q_out)
+    assert min(counts) >= 0.99 * n0 and max(counts) <= 1.01 * n0, (n0, counts)

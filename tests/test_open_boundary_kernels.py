@@ -170,3 +170,56 @@ def test_port_wall_density(mode):
         np.testing.assert_array_equal(after[~wall], before[~wall])
     finally:
         sim.close()
+
+
+def test_weighted_volume_and_rescale_match_the_reference():
+    """kernels/open_volume.py: the weighted volume against reference.open_weighted_volume on a
+    jittered state with particles part-way across both ports (weights between 0 and 1), and the
+    rescale rho_i -> f rho_i of the fluid only."""
+    sim, rng = _sim()
+    rt = sim.boundaries
+    kind = sim.state.kind.numpy()
+    x = sim.state.x.numpy().copy()
+    # layer particles and fluid within a dx of the segments, so that the ramps are exercised
+    near = (kind == ENTRY) | (kind == EXIT) | (kind == FLUID)
+    x[near, 0] += 0.4 * DX * rng.uniform(-1, 1, near.sum())
+    sim.state.x.assign(x)
+    drho = rng.uniform(-2.0, 2.0, len(kind))
+    _set(sim, drho=drho)
+    ports = []
+    for port in rt.spec.ports:
+        port.depth = rt.spec.depth(port)
+        ports.append(port)
+    mass = sim.model.mass.numpy()
+    rho0 = sim.params.fluid.density
+    w = R.port_volume_weight(x, ports, DX)
+    sel = (kind == ENTRY) | (kind == EXIT) | (kind == FLUID)
+    assert ((w[sel] > 0) & (w[sel] < 1)).sum() >= 10, "the ramps must be exercised"
+    expected = R.open_weighted_volume(x, mass, drho, kind, rho0, ports, DX)
+    assert rt.weighted_volume() == pytest.approx(expected, rel=TOL)
+    f = 1.0 + 3.0e-4
+    rt._volume_factor.assign(np.array([f]))
+    rt._rescale_density()
+    after = sim.state.drho.numpy()
+    fluid = kind == FLUID
+    assert np.allclose(after[fluid], (rho0 + drho[fluid]) * f - rho0, rtol=0, atol=1e-9)
+    assert np.array_equal(after[~fluid], drho[~fluid])
+    sim.close()
+
+
+def test_volume_correction_holds_the_reference_volume():
+    """With relaxation time 0, after a step the weighted volume of the fluid is back at its value
+    at attach, whatever compression the densities had (the layers lie beyond the ramps here)."""
+    sim, _ = _sim()
+    rt = sim.boundaries
+    kind = sim.state.kind.numpy()
+    drho = sim.state.drho.numpy().copy()
+    drho[kind == FLUID] += 5.0  # a 0.5 % compression the particles do not show
+    _set(sim, drho=drho)
+    v_ref = rt.reference_volume
+    v_before = rt.weighted_volume()
+    assert v_before < v_ref * (1 - 4e-3)
+    rt.relaxation_time = 0.0
+    rt.after_step(1e-6)
+    assert rt.weighted_volume() == pytest.approx(v_ref, rel=1e-9)
+    sim.close()

@@ -197,6 +197,12 @@ class OpenBoundaries:
     wall_density: "fluid" (default): every wall dummy takes the Shepard-averaged density of
     its non-wall neighbours before each evaluation (see ``set_port_wall_density``); "ports":
     only the dummies alongside the layers do, the others integrate continuity (eq. 8).
+    volume_correction: after each step, rescale the fluid's densities so that the particles'
+    volume in the domain stays the one at attach (``kernels/open_volume.py``); False: the
+    continuity equation's densities as they are (its bias in non-parallel flow then leaves
+    through the ports as an outflow above the inflow: docs/open_boundaries.md).
+    volume_relaxation_time: how fast the correction relaxes [s] (0: fully every step; None:
+    the sound's travel time between the farthest ports).
     """
 
     ports: list
@@ -205,6 +211,8 @@ class OpenBoundaries:
     sample_depth: float | None = None
     table_size: int = TABLE_SIZE
     wall_density: str = "fluid"
+    volume_correction: bool = True
+    volume_relaxation_time: float | None = None
 
     def __post_init__(self):
         self.ports = [p if isinstance(p, OpenPort) else OpenPort.from_port(p) for p in self.ports]
@@ -217,6 +225,9 @@ class OpenBoundaries:
             raise ParameterError("open boundaries need at least one inlet and one outlet")
         if self.wall_density not in ("fluid", "ports"):
             raise ParameterError(f"wall_density must be 'fluid' or 'ports', got {self.wall_density!r}")
+        tau = self.volume_relaxation_time
+        if tau is not None and not (isinstance(tau, (int, float)) and math.isfinite(tau) and tau >= 0):
+            raise ParameterError(f"volume_relaxation_time must be >= 0 [s] or None, got {tau!r}")
         if not (isinstance(self.n_layers, int) and self.n_layers >= 1):
             raise ParameterError(f"n_layers must be a positive integer, got {self.n_layers!r}")
 

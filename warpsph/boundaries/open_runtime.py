@@ -5,7 +5,9 @@ Before each rate evaluation (stage launches, captured in CUDA graphs): the entry
 layers' velocity and density, then the density of the wall dummies
 (``kernels/open_layers.py``). After each step (host): kind transitions and creations
 (``kernels/open_transitions.py``), one readback of five counters, ``request_rebuild()`` when
-particles were created, CapacityError when a creation found no free slot.
+particles were created, CapacityError when a creation found no free slot; then, with
+``spec.volume_correction``, the fluid's densities rescaled so that its weighted volume stays
+the one at attach (``kernels/open_volume.py``: one more launch, one fp64 readback).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import numpy as np
 import warp as wp
 
 from ..errors import CapacityError, ParameterError
-from ..kernels import open_layers, open_transitions, ports as ports_kernels
+from ..kernels import open_layers, open_transitions, open_volume, ports as ports_kernels
 from ..kinds import ENTRY, EXIT, FLUID, INACTIVE, WALL
 from .open import OpenBoundaries
 from .protocol import Boundary
@@ -98,6 +100,28 @@ class OpenBoundaryRuntime(Boundary):
         self.free_slots = len(free)
         self._stage = [open_layers.record_layer_state(ctx, p), open_layers.record_wall_density(ctx, p)]
         self._launch_transitions = open_transitions.record(ctx, p, slots)
+        self._volume_total = wp.zeros(1, dtype=wp.float64, device=device)
+        self._volume_factor = wp.ones(1, dtype=wp.float64, device=device)
+        self._measure_volume, self._rescale_density = open_volume.record(ctx, p, self._volume_total,
+                                                                         self._volume_factor)
+        #: the weighted volume of the fluid at attach [m^2 per unit depth] (kernels/open_volume.py)
+        self.reference_volume = self.weighted_volume()
+        #: the last step's density factor (1: nothing to correct)
+        self.volume_factor = 1.0
+        #: the correction's relaxation time [s]: the spec's, or the time sound takes from the
+        #: farthest inlet to the farthest outlet (faster, the correction excited the layers: at
+        #: a = 0.1 mm, 10 across, relaxing in one step doubled the inlet flux's noise)
+        self.relaxation_time = spec.volume_relaxation_time
+        if self.relaxation_time is None:
+            centres = [0.5 * (q.p0 + q.p1) for q in ports]
+            reach = max(float(np.linalg.norm(a - b)) for a in centres for b in centres)
+            self.relaxation_time = reach / resolved.sound_speed
+
+    def weighted_volume(self) -> float:
+        """sum_i w_i m_i / rho_i over the fluid and the layers (``kernels/open_volume.py``) [m^2]."""
+        self._volume_total.zero_()
+        self._measure_volume.launch()
+        return float(self._volume_total.numpy()[0])
 
     @property
     def free_list(self) -> wp.array:
@@ -129,11 +153,24 @@ class OpenBoundaryRuntime(Boundary):
             wp.copy(counters, wp.array(c, dtype=wp.int32, device=self.ctx.device))
         self.created, self.removed = int(c[4]), int(c[3])
         self.free_slots = int(c[0])
+        if self.spec.volume_correction:
+            self._correct_volume(dt)
+
+    def _correct_volume(self, dt: float) -> None:
+        """Rescale the fluid's densities by volume / reference volume (the module docstring)."""
+        volume = self.weighted_volume()
+        if not volume > 0.0:
+            return
+        ratio = volume / self.reference_volume
+        tau = self.relaxation_time
+        self.volume_factor = 1.0 + (ratio - 1.0) * (1.0 if tau <= 0 else min(1.0, dt / tau))
+        wp.copy(self._volume_factor, wp.array([self.volume_factor], dtype=wp.float64, device=self.ctx.device))
+        self._rescale_density()
 
     def checkpoint_state(self) -> tuple[dict, dict]:
         arrays = {name: getattr(self.slots, name).numpy().copy() for name in _CHECKPOINTED}
         meta = {"created": self.created, "removed": self.removed, "free_slots": self.free_slots,
-                "initial_active": self.initial_active}
+                "initial_active": self.initial_active, "reference_volume": self.reference_volume}
         return arrays, meta
 
     def restore_state(self, arrays: dict, meta: dict) -> None:
@@ -146,6 +183,7 @@ class OpenBoundaryRuntime(Boundary):
             wp.copy(target, wp.array(value, dtype=target.dtype, device=target.device))
         self.created, self.removed = int(meta["created"]), int(meta["removed"])
         self.free_slots, self.initial_active = int(meta["free_slots"]), int(meta["initial_active"])
+        self.reference_volume = float(meta.get("reference_volume", self.reference_volume))
 
     def _capacity_diagnosis(self) -> str:
         """Whether a capacity shortfall is a margin problem or the fluid piling up.
