@@ -391,23 +391,40 @@ def test_wavy_inlet_body_force_mass_balance(wavy_inlet_run):
 
 @pytest.mark.slow
 def test_wavy_inlet_body_force_mass_balance_long():
-    """Issue 12's criterion: crossed mass in vs out within 1%, over 1.2-2.4 s of the same case
-    (~150 particles cross each port in that window, so one particle is 0.7%), and the fluid's
-    count within 1% of its start at every sample."""
+    """Issue 12's criterion: the mass flow rates in and out within 1%, as least-squares slopes
+    of the crossed mass over 1.2-2.4 s of the same case (~145 particles cross each port in that
+    window; the slope, not the two end values, so that no particle half-way across decides
+    it), and the mass in the domain within 1% of its start at every sample. The mass in the
+    domain weighs each particle by how far it is across a port (reference.port_volume_weight,
+    the ramps of kernels/open_volume.py): the FLUID mass alone jumps by up to 2% when a row of
+    the outlet's 7 columns turns EXIT together."""
+    import reference as R
     from warpsph.cases import varying_aperture_case
 
     sim = Simulation(varying_aperture_case(a=1.0e-4, gradient=3.0e-3, n_across=10), threads=2)
     try:
         rt = sim.boundaries
-        n0 = rt.counts()["fluid"]
-        counts, crossed = [], []
-        for k in range(1, 41):
-            sim.advance_to(0.06 * k)
-            counts.append(rt.counts()["fluid"])
+        ports = rt.spec.ports
+        for port in ports:
+            port.depth = rt.spec.depth(port)
+
+        def domain_mass():
+            kind, x = sim.state.kind.numpy(), sim.state.x.numpy().astype(np.float64)
+            sel = (kind == FLUID) | (kind == ENTRY) | (kind == EXIT)
+            w = R.port_volume_weight(x[sel], ports, rt.spec.dx)
+            return float(np.sum(w * sim.model.mass.numpy()[sel].astype(np.float64)))
+
+        m0 = domain_mass()
+        times, masses, crossed = [], [], []
+        for k in range(1, 81):
+            sim.advance_to(0.03 * k)
+            times.append(sim.time)
+            masses.append(domain_mass())
             crossed.append(rt.mass_crossed_by_port())
     finally:
         sim.close()
-    q_in = crossed[-1]["left"] - crossed[19]["left"]
-    q_out = crossed[-1]["right"] - crossed[19]["right"]
-    assert q_in == pytest.approx(q_out, rel=0.01), (q_in, q_out)
-    assert min(counts) >= 0.99 * n0 and max(counts) <= 1.01 * n0, (n0, counts)
+    t = np.array(times[39:])
+    rate_in = np.polyfit(t, [c["left"] for c in crossed[39:]], 1)[0]
+    rate_out = np.polyfit(t, [c["right"] for c in crossed[39:]], 1)[0]
+    assert rate_in == pytest.approx(rate_out, rel=0.01), (rate_in, rate_out)
+    assert min(masses) >= 0.99 * m0 and max(masses) <= 1.01 * m0, (m0, min(masses), max(masses))

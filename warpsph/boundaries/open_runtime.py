@@ -164,7 +164,7 @@ class OpenBoundaryRuntime(Boundary):
         ratio = volume / self.reference_volume
         tau = self.relaxation_time
         self.volume_factor = 1.0 + (ratio - 1.0) * (1.0 if tau <= 0 else min(1.0, dt / tau))
-        wp.copy(self._volume_factor, wp.array([self.volume_factor], dtype=wp.float64, device=self.ctx.device))
+        self._volume_factor.fill_(self.volume_factor)
         self._rescale_density()
 
     def checkpoint_state(self) -> tuple[dict, dict]:
