@@ -8,9 +8,16 @@
 2. One wavelength of the same fracture, periodic in x (no ports, so no particle can leave):
    the mean density of the fluid over time. It should stay where it starts; its drift is the
    continuity equation's bias, which the ports of case 1 turned into an outflow excess.
+3. The orthogonal and 45-degree intersections (velocity inlets, p = 0 outlets) at Re 1 and 10
+   (Re = v w / nu on the branch width), with and without the correction: the mass flow rate
+   through the four cross-sections (sum m u / rho0 over the particles in a slab 4 dx thick,
+   so that the fluid's compression, ~1 % between inlets and outlets by design of c0, does not
+   enter) averaged over the second half, their balance, and the slope of the mass in the
+   domain (each particle weighted by how far it is across a port; crossed mass is no measure
+   here: the entry rows cross ten particles at a time).
 
-    python benchmarks/port_mass_balance.py                       # 10 and 12 across, ~4 min
-    python benchmarks/port_mass_balance.py --across 10 --end-time 1.2 --no-record
+    python benchmarks/port_mass_balance.py                       # everything, ~20 min on 2 cores
+    python benchmarks/port_mass_balance.py --parts wavy --across 10 --end-time 1.2 --no-record
 """
 
 from __future__ import annotations
@@ -109,6 +116,59 @@ def periodic_run(n_across: int, end_time: float, samples: int = 20) -> dict:
             "history": rows, "wall": time.perf_counter() - t0}
 
 
+def intersection_run(which: str, reynolds: float, n_across: int, correction: bool, end_factor: float,
+                     samples: int = 40) -> dict:
+    """One intersection run: see the module docstring (3)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    import reference as R
+    from warpsph import exact
+    from warpsph.cases import asymmetric_intersection_case, orthogonal_intersection_case
+    from warpsph.kinds import ENTRY, EXIT, FLUID
+    from warpsph.runner.flow_monitor import default_end_time, slab_flow_rate
+    from warpsph.simulation import Simulation
+
+    width = 0.5e-3
+    v = reynolds * exact.MU_WATER / exact.RHO_WATER / width
+    case = (orthogonal_intersection_case(inlet_velocity=v, width=width, n_across=n_across) if which == "orthogonal"
+            else asymmetric_intersection_case(45.0, inlet_velocity=v, width=width, n_across=n_across))
+    case.open_boundaries.volume_correction = correction
+    rho0, dx = case.params.fluid.density, case.params.numerics.dx
+    end_time = end_factor * default_end_time(case)
+    t0 = time.perf_counter()
+    sim = Simulation(case, threads=2)
+    try:
+        rt = sim.boundaries
+        ports = rt.spec.ports
+        depths = {p.name: rt.spec.depth(p) for p in ports}
+        for p in ports:
+            p.depth = depths[p.name]
+
+        def domain_mass():
+            kind, x = sim.state.kind.numpy(), sim.state.x.numpy().astype(np.float64)
+            sel = (kind == FLUID) | (kind == ENTRY) | (kind == EXIT)
+            return float(np.sum(R.port_volume_weight(x[sel], ports, dx) * sim.model.mass.numpy()[sel]))
+
+        m0 = domain_mass()
+        rows = []
+        for k in range(1, samples + 1):
+            sim.advance_to(end_time * k / samples)
+            frame = sim.frame()
+            volume = sim.model.mass.numpy().astype(np.float64) / rho0
+            rows.append({"t": sim.time, "mass": domain_mass() / m0 - 1.0,
+                         "q": {s["name"]: slab_flow_rate(frame, volume, s, 2 * dx) for s in case.info["sections"]}})
+    finally:
+        sim.close()
+    half = rows[samples // 2:]
+    q = {n: float(np.mean([r["q"][n] for r in half])) for n in half[0]["q"]}
+    kinds = {p.name: p.kind for p in ports}
+    q_in = sum(q[n] for n in q if kinds[n] == "inlet")
+    q_out = sum(q[n] for n in q if kinds[n] == "outlet")
+    slope = float(np.polyfit([r["t"] for r in half], [r["mass"] for r in half], 1)[0])
+    return {"case": which, "re": reynolds, "across": n_across, "correction": correction, "sections": q,
+            "balance": (q_in - q_out) / q_in, "mass_slope": slope, "mass_end": rows[-1]["mass"],
+            "end_time": end_time, "steps": sim.steps, "wall": time.perf_counter() - t0}
+
+
 def main(argv=None) -> int:
     import warpsph  # noqa: F401  (quiet Warp)
 
@@ -117,33 +177,65 @@ def main(argv=None) -> int:
     ap.add_argument("--periodic-across", type=int, nargs="+", default=[12, 24])
     ap.add_argument("--end-time", type=float, default=2.4, help="open runs [s]")
     ap.add_argument("--periodic-end-time", type=float, default=0.8)
+    ap.add_argument("--parts", nargs="+", default=["wavy", "periodic", "intersections"],
+                    choices=["wavy", "periodic", "intersections"])
+    ap.add_argument("--intersections", nargs="+", default=["orthogonal", "45"], choices=["orthogonal", "45"])
+    ap.add_argument("--reynolds", type=float, nargs="+", default=[1.0, 10.0])
+    ap.add_argument("--intersection-across", type=int, default=10)
+    ap.add_argument("--end-factor", type=float, default=3.0,
+                    help="intersection runs: this many times the runner's default end time")
     ap.add_argument("--no-record", action="store_true", help="print only; do not append to results.md")
     args = ap.parse_args(argv)
 
     lines = ["| across | volume correction | in [mm^2/s] | out [mm^2/s] | in / out | layer in | layer out | "
              "sections (x = 0.5 ... 2.5 mm) | spread | fluid mass change | steps | wall s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for n in args.across:
-        for correction in (False, True):
-            r = open_run(n, correction, args.end_time)
-            s = np.array(r["sections"])
-            lines.append(f"| {n} | {'on' if correction else 'off'} | {r['rate_in'] * 1e6:.4f} | {r['rate_out'] * 1e6:.4f} "
-                         f"| {r['rate_in'] / r['rate_out']:.4f} | {r['layer_in'] * 1e6:.4f} | {r['layer_out'] * 1e6:.4f} "
-                         f"| {' '.join(f'{q * 1e6:.3f}' for q in s)} | {np.ptp(s) / s.mean():.1%} "
-                         f"| {r['mass_change']:+.2%} | {r['steps']} | {r['wall']:.0f} |")
-            print(lines[-1], flush=True)
-    plines = ["| across | fluid particles | mean drho at the end [kg/m^3] | drift of the mean density [1/s] | wall s |",
-              "|---|---|---|---|---|"]
-    for n in args.periodic_across:
-        r = periodic_run(n, args.periodic_end_time)
-        plines.append(f"| {n} | {r['fluid']} | {r['drho_end']:+.3f} | {r['drift_per_s']:+.2%} | {r['wall']:.0f} |")
-        print(plines[-1], flush=True)
-    body = (f"Eq. 17 fracture, a = {AMPLITUDE * 1e3:g} mm, gradient {GRADIENT:g}, body force, both ports from the "
-            f"fluid at p = 0, to {args.end_time:g} s; in/out: least-squares slopes of the crossed mass over the second "
-            f"half / rho0; layer fluxes and sections: means over the second half's samples "
-            f"(`python benchmarks/port_mass_balance.py`):\n\n" + "\n".join(lines)
-            + f"\n\nOne wavelength of it, periodic in x (no ports: nothing can leave), to {args.periodic_end_time:g} s; "
-              "a drift of the fluid's mean density is the continuity equation's bias:\n\n" + "\n".join(plines))
+    sections = []
+    if "wavy" in args.parts:
+        for n in args.across:
+            for correction in (False, True):
+                r = open_run(n, correction, args.end_time)
+                s = np.array(r["sections"])
+                lines.append(f"| {n} | {'on' if correction else 'off'} | {r['rate_in'] * 1e6:.4f} | "
+                             f"{r['rate_out'] * 1e6:.4f} | {r['rate_in'] / r['rate_out']:.4f} | {r['layer_in'] * 1e6:.4f} | "
+                             f"{r['layer_out'] * 1e6:.4f} | {' '.join(f'{q * 1e6:.3f}' for q in s)} | "
+                             f"{np.ptp(s) / s.mean():.1%} | {r['mass_change']:+.2%} | {r['steps']} | {r['wall']:.0f} |")
+                print(lines[-1], flush=True)
+        sections.append(f"Eq. 17 fracture, a = {AMPLITUDE * 1e3:g} mm, gradient {GRADIENT:g}, body force, both ports "
+                        f"from the fluid at p = 0, to {args.end_time:g} s; in/out: least-squares slopes of the crossed "
+                        f"mass over the second half / rho0; layer fluxes and sections: means over the second half's "
+                        f"samples; the fluid's (FLUID) mass change at the end:\n\n" + "\n".join(lines))
+    if "periodic" in args.parts:
+        plines = ["| across | fluid particles | mean drho at the end [kg/m^3] | drift of the mean density [1/s] | wall s |",
+                  "|---|---|---|---|---|"]
+        for n in args.periodic_across:
+            r = periodic_run(n, args.periodic_end_time)
+            plines.append(f"| {n} | {r['fluid']} | {r['drho_end']:+.3f} | {r['drift_per_s']:+.2%} | {r['wall']:.0f} |")
+            print(plines[-1], flush=True)
+        sections.append(f"One wavelength of it, periodic in x (no ports: nothing can leave), to "
+                        f"{args.periodic_end_time:g} s; a drift of the fluid's mean density is the continuity "
+                        f"equation's bias (slope over the last three quarters):\n\n" + "\n".join(plines))
+    if "intersections" in args.parts:
+        xlines = ["| intersection | Re | across | volume correction | end [s] | inlet sections [mm^2/s] | "
+                  "outlet sections [mm^2/s] | (in - out) / in | domain mass slope [1/s] | mass at the end | steps | wall s |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        for which in args.intersections:
+            name = "orthogonal" if which == "orthogonal" else "45"
+            for re_ in args.reynolds:
+                for correction in (False, True):
+                    r = intersection_run(name, re_, args.intersection_across, correction, args.end_factor)
+                    q = r["sections"]
+                    xlines.append(f"| {name} | {re_:g} | {r['across']} | {'on' if correction else 'off'} | "
+                                  f"{r['end_time']:.3f} | {q['left'] * 1e6:.4f}, {q['down'] * 1e6:.4f} | "
+                                  f"{q['right'] * 1e6:.4f}, {q['up'] * 1e6:.4f} | {r['balance']:+.2%} | "
+                                  f"{r['mass_slope']:+.3%} | {r['mass_end']:+.2%} | {r['steps']} | {r['wall']:.0f} |")
+                    print(xlines[-1], flush=True)
+        sections.append("Intersections, velocity inlets (Poiseuille profile), p = 0 outlets; sections: mass flow "
+                        "rate / rho0 through each branch's cross-section, mean over the second half's 20 samples; "
+                        "domain mass: particles weighted by how far they are across a port, slope over the second "
+                        "half and value at the end, relative to the start:\n\n" + "\n".join(xlines))
+    body = "(`python benchmarks/port_mass_balance.py " + " ".join(argv if argv is not None else sys.argv[1:]) + \
+        "`)\n\n" + "\n\n".join(sections)
     print(body)
     if not args.no_record:
         append_results("Open boundaries: mass balance in a non-parallel flow", body)
