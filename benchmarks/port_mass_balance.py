@@ -105,7 +105,11 @@ def periodic_run(n_across: int, end_time: float, samples: int = 20) -> dict:
         fluid = sim.state.kind.numpy() == FLUID
         rows = []
         for k in range(1, samples + 1):
-            sim.advance_to(end_time * k / samples)
+            # step() rather than advance_to(): its guard bounds the fluid by the case's extent,
+            # which a particle crosses for a moment before it is wrapped into the periodic box
+            t_next = end_time * k / samples
+            while sim.time < t_next * (1.0 - 1e-12):
+                sim.step(t_next - sim.time)
             rows.append((sim.time, float(sim.state.drho.numpy()[fluid].astype(np.float64).mean())))
     finally:
         sim.close()
