@@ -24,7 +24,8 @@ class Setup:
 
     def __init__(self, viscosity_model="morris", wall_velocity="extrapolated", precision="fp64", seed=0,
                  repulsion_strength=0.0, body_force=0.0, threads=1, capacity=None, jitter=0.1,
-                 plate_velocity=0.0, kernel="gaussian", density_diffusion=0.0, shifting=0.0, density_reinit_every=0):
+                 plate_velocity=0.0, kernel="gaussian", density_diffusion=0.0, shifting=0.0, density_reinit_every=0,
+                 pair_lists=None):
         ch = RS.channel(N_ACROSS, N_ALONG, GAP, kernel=kernel, n_layers=4 if kernel == "gaussian" else None)
         self.ch, self.dx, self.h = ch, ch.dx, ch.h
         rng = np.random.default_rng(seed)
@@ -52,7 +53,7 @@ class Setup:
         self.set_drho(self.drho0)
         margin = 6 * ch.dx
         extent = (np.array([-margin, -margin, 0.0]), np.array([L + margin, GAP + margin, 0.0]))
-        self.solver = Solver(self.model, self.state, self.params, extent, threads=threads)
+        self.solver = Solver(self.model, self.state, self.params, extent, threads=threads, pair_lists=pair_lists)
         self.solver.rebuild()
         self.kind = ch.kind
         self.v_wall = v_wall
@@ -136,9 +137,13 @@ def rel_err(got, ref):
 TOL64 = 1e-9
 
 
-@pytest.fixture(scope="module")
-def morris_extrapolated():
-    return Setup("morris", "extrapolated")
+#: both layouts of the Verlet lists (kernels/common.py): the Morris pass exists for each
+PAIR_LISTS = ("full", "half")
+
+
+@pytest.fixture(scope="module", params=PAIR_LISTS)
+def morris_extrapolated(request):
+    return Setup("morris", "extrapolated", pair_lists=request.param)
 
 
 @pytest.fixture(scope="module")

@@ -11,17 +11,21 @@ from warpsph.errors import ParameterError
 from warpsph.simulation import Simulation
 
 
-def test_stage_launches_are_in_every_evaluation():
+@pytest.mark.parametrize("pair_lists, rates, corrector", [
+    ("full", ["rates_morris"], "corrector"),
+    ("half", ["rates_morris_pairs", "finish_rates"], "finish_and_correct"),
+])
+def test_stage_launches_are_in_every_evaluation(pair_lists, rates, corrector):
     """The boundary protocol: the runtime's stage launches run in both evaluations of the step,
-    after the dummies' velocities and before the rate pass (so CUDA graphs hold them); a
-    second boundary of the same name is refused."""
-    sim = Simulation(poiseuille_open(n_across=8, body_force=2e-2), threads=1)
+    after the dummies' velocities and before the rate pass (so CUDA graphs hold them; on half
+    lists the dummies keep their own pass before them); a second boundary of the same name is
+    refused."""
+    sim = Simulation(poiseuille_open(n_across=8, body_force=2e-2), threads=1, pair_lists=pair_lists)
     stage = [launch.name for launch in sim.boundaries.stage_launches()]
     assert stage == ["set_layer_state", "set_port_wall_density"]
     plan = sim.solver.plan
-    assert [l.name for l in plan.before_dt] == ["extrapolate_wall_velocity", *stage, "rates_morris"]
-    assert [l.name for l in plan.after_dt] == ["predictor", "extrapolate_wall_velocity", *stage, "rates_morris",
-                                               "corrector"]
+    assert [l.name for l in plan.before_dt] == ["extrapolate_wall_velocity", *stage, *rates]
+    assert [l.name for l in plan.after_dt] == ["predictor", "extrapolate_wall_velocity", *stage, rates[0], corrector]
     with pytest.raises(ParameterError, match="already attached"):
         sim.solver.add_boundary(sim.boundaries)
     sim.close()

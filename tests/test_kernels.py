@@ -12,7 +12,7 @@ import pytest
 import warp as wp
 
 import reference as R
-from kernel_setup import RHO0, TOL64, Setup, rel_err
+from kernel_setup import PAIR_LISTS, RHO0, TOL64, Setup, rel_err
 from kernel_setup import morris_extrapolated, strain_prescribed  # noqa: F401 (fixtures)
 from warpsph.kinds import FLUID, WALL
 
@@ -52,10 +52,11 @@ def test_continuity_uses_the_prescribed_wall_velocity(morris_extrapolated):
     assert rel_err(got["drho_rate"], ref["drho_rate"]) < TOL64
 
 
-def test_density_diffusion():
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
+def test_density_diffusion(pair_lists):
     """Molteni & Colagrossi's term: at v = 0 the density rate is the diffusion alone; it matches
     the reference, is zero for non-fluid particles and conserves sum_i V_i rho_i over the fluid."""
-    s = Setup("morris", "extrapolated", density_diffusion=0.1)
+    s = Setup("morris", "extrapolated", density_diffusion=0.1, pair_lists=pair_lists)
     s.set_v(np.zeros_like(s.v0))
     s.set_drho(s.drho0)
     got, ref = s.run(), s.reference(np.zeros_like(s.v0))
@@ -84,10 +85,11 @@ def test_concentration_gradient(morris_extrapolated):
     assert np.max(np.abs(g)) < 1e-9 * np.max(np.abs(ref["concentration_gradient"][fluid]))
 
 
-def test_summation_density():
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
+def test_summation_density(pair_lists):
     """The re-initialisation sum: sum_j m_j W_ij - rho0 for the fluid (self included), the
     others' drho kept; on the perturbed lattice it differs from drho by percent-level amounts."""
-    s = Setup("morris", "extrapolated")
+    s = Setup("morris", "extrapolated", pair_lists=pair_lists)
     s.set_v(s.v0)
     s.set_drho(s.drho0)
     s.solver.reinitialise_density()
@@ -100,10 +102,11 @@ def test_summation_density():
     np.testing.assert_array_equal(got[~fluid], s.drho0[~fluid])
 
 
-def test_density_reinit_every_replaces_fluid_density():
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
+def test_density_reinit_every_replaces_fluid_density(pair_lists):
     """With density_reinit_every = 2 the second step ends with the fluid's drho equal to the
     sum at the new positions (and the pressures their EOS); the first step does not."""
-    s = Setup("morris", "extrapolated", density_reinit_every=2)
+    s = Setup("morris", "extrapolated", density_reinit_every=2, pair_lists=pair_lists)
     s.set_v(s.v0)
     s.solver.step()
     n = s.n
@@ -167,10 +170,11 @@ def test_momentum_all_terms(which, morris_extrapolated, strain_prescribed):
     assert rel_err(got["drho_rate"], ref["drho_rate"]) < TOL64
 
 
-def test_body_force_and_rest():
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
+def test_body_force_and_rest(pair_lists):
     """Fluid at rest on the unperturbed lattice, drho = 0: every rate vanishes exactly except
     a = F for the fluid (the kernel adds F after the sum)."""
-    s = Setup("morris", "extrapolated", body_force=2e-4, jitter=0.0)
+    s = Setup("morris", "extrapolated", body_force=2e-4, jitter=0.0, pair_lists=pair_lists)
     s.set_v(np.zeros_like(s.v0))
     s.set_drho(np.zeros(s.n))
     got = s.run()
@@ -181,13 +185,13 @@ def test_body_force_and_rest():
     assert got["accel_max"] == pytest.approx(2e-4, rel=1e-15)
 
 
-@pytest.mark.parametrize("which", ["morris", "strain"])
-def test_repulsive_wall_force(which):
+@pytest.mark.parametrize("which, pair_lists", [("morris", "full"), ("morris", "half"), ("strain", "full")])
+def test_repulsive_wall_force(which, pair_lists):
     """The lowest fluid row pushed to 0.55 dx .. 0.75 dx from the first dummy row (r < r0 =
     dx), with D = 1e-6 m^2/s^2: the repulsion is then the largest term; its contribution
     (run with D minus run with D = 0) is compared on its own, and the total too."""
-    s = Setup(which, "extrapolated", repulsion_strength=1e-6, seed=2)
-    s0 = Setup(which, "extrapolated", repulsion_strength=0.0, seed=2)
+    s = Setup(which, "extrapolated", repulsion_strength=1e-6, seed=2, pair_lists=pair_lists)
+    s0 = Setup(which, "extrapolated", repulsion_strength=0.0, seed=2, pair_lists=pair_lists)
     for setup in (s, s0):
         x = setup.state.x.numpy()
         low = np.flatnonzero((setup.kind == FLUID) & (setup.ch.x[:, 1] < setup.dx))
@@ -210,12 +214,13 @@ def test_repulsive_wall_force(which):
     assert np.all((got["accel"] - got0["accel"])[low, 1] > 0)
 
 
-def test_fp32_against_reference():
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
+def test_fp32_against_reference(pair_lists):
     """One float32 run: each pair term is computed to ~6e-8 relative, but the sums of ~35
     terms of both signs cancel, so a few 1e-7 of the total's scale is what fp32 gives
     (measured 4e-7 for a, 3.5e-7 for drho/dt, 9e-7 for the dummy velocities); 1e-4 is the
     bound asked of fp32 runs and still catches any wrong term."""
-    s = Setup("morris", "extrapolated", precision="fp32")
+    s = Setup("morris", "extrapolated", precision="fp32", pair_lists=pair_lists)
     s.set_v(s.v0)
     got = s.run()
     v_in = s.v0.astype(np.float32).astype(np.float64)  # the fp32-rounded inputs

@@ -1,7 +1,8 @@
 """1000 fp32 steps of the two runs of tests/data/make_regression_arrays.py, against the arrays
 that script saved at revision 6631c27 (before the kernels, schemes and boundaries were
 restructured): the periodic start-up Poiseuille channel (20 across, default scheme) and the
-open (entry/exit layer) Poiseuille channel (10 across), one thread each.
+open (entry/exit layer) Poiseuille channel (10 across), one thread each, on full Verlet lists
+(the half-list passes sum in another order: tests/test_regression_half_lists.py).
 
 Norms, over the active slots (kind != INACTIVE) of the saved run:
 
@@ -37,8 +38,8 @@ TOL = 1e-6
 pytestmark = pytest.mark.skipif(not DATA.exists(), reason="tests/data/regression_6631c27.npz is missing")
 
 
-def _run(case):
-    sim = warpsph.Simulation(case, device="cpu", threads=1)
+def _run(case, pair_lists="full"):
+    sim = warpsph.Simulation(case, device="cpu", threads=1, pair_lists=pair_lists)
     try:
         for _ in range(STEPS):
             sim.step()

@@ -39,8 +39,8 @@ def test_numerics_take_the_scheme_options(name):
     ("paper", ["strain_and_density_rate", "momentum_strain"], []),
 ])
 def test_step_plans(name, rates, walls):
-    """evaluation at n | dt | predictor, evaluation at *, corrector; the wall model first."""
-    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8, scheme=name), threads=1)
+    """evaluation at n | dt | predictor, evaluation at *, corrector; the wall model first (full lists)."""
+    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8, scheme=name), threads=1, pair_lists="full")
     try:
         plan = sim.solver.plan
         assert [l.name for l in plan.before_dt] == walls + rates
@@ -50,6 +50,28 @@ def test_step_plans(name, rates, walls):
         assert len(sim.solver.context.accel_max) == 2
     finally:
         sim.close()
+
+
+def test_half_list_step_plan():
+    """On half lists the default scheme's evaluation is the pair pass (the dummy velocities
+    extrapolated in it) and the pass that finishes its rates; at * the corrector finishes them.
+    Probes still refresh the dummies with the wall pass. "auto" picks half lists on the CPU."""
+    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8), threads=1)
+    try:
+        assert sim.solver.pair_lists == "half"
+        plan = sim.solver.plan
+        assert [l.name for l in plan.before_dt] == ["rates_morris_pairs", "finish_rates"]
+        assert [l.name for l in plan.after_dt] == ["predictor", "rates_morris_pairs", "finish_and_correct"]
+        assert [l.name for l in plan.refresh] == ["extrapolate_wall_velocity"]
+    finally:
+        sim.close()
+    paper = warpsph.Simulation(warpsph.poiseuille(n_across=8, scheme="paper"), threads=1)
+    assert paper.solver.pair_lists == "full"  # the strain-rate passes have no half-list variant
+    paper.close()
+    with pytest.raises(ParameterError, match=r"pair_lists = 'half': scheme 'paper' .* has no half-list pass"):
+        warpsph.Simulation(warpsph.poiseuille(n_across=8, scheme="paper"), threads=1, pair_lists="half")
+    with pytest.raises(ParameterError, match=r"pair_lists must be one of auto, full, half; got 'quarter'"):
+        warpsph.Simulation(warpsph.poiseuille(n_across=8), threads=1, pair_lists="quarter")
 
 
 @wp.kernel
@@ -84,7 +106,8 @@ def test_a_new_scheme_is_one_class():
             for _ in range(5):
                 sim.step()
             runs.append(sim.state.v.numpy().copy())
-            assert [l.name for l in sim.solver.plan.after_dt][-1] == ("_count" if c is case else "corrector")
+            last = sim.solver.plan.after_dt[-1].name
+            assert (last == "_count") == (c is case)
             sim.close()
         assert int(counter.numpy()[0]) == 5
         np.testing.assert_array_equal(runs[0], runs[1])

@@ -1,33 +1,65 @@
-"""Chunked multi-threaded launches give bit-for-bit the single-threaded result."""
+"""Chunked multi-threaded launches: full lists give bit for bit the single-threaded result;
+half lists (each pair applied to both particles from per-chunk sums) give the same bits for
+a given number of threads, and across thread counts differ by the order of summation only."""
 
 import numpy as np
 import pytest
 
 import warpsph
 
+STATE = ("x", "v", "drho", "pressure")
 
-@pytest.mark.parametrize("scheme", ["default", "paper"])
-def test_threads_bitwise_identical(scheme, monkeypatch):
+
+def _run(case, threads, pair_lists, steps=40):
+    sim = warpsph.Simulation(case, threads=threads, pair_lists=pair_lists)
+    assert all(len(launch.commands) == threads for launch in sim.solver.plan.before_dt)
+    for _ in range(steps):
+        sim.step()
+    out = {name: getattr(sim.state, name).numpy().copy() for name in STATE}
+    out["time"] = sim.time
+    sim.close()
+    return out
+
+
+@pytest.fixture
+def small_chunks(monkeypatch):
     import warpsph.launcher
 
     # chunk even this small case (small launches stay on one thread by default)
     monkeypatch.setattr(warpsph.launcher, "MIN_PARTICLES_PER_CHUNK", 1)
+
+
+@pytest.mark.parametrize("scheme", ["default", "paper"])
+def test_full_lists_bitwise_identical_across_threads(scheme, small_chunks):
     case = warpsph.poiseuille(n_across=10, scheme=scheme)
-    states = []
-    for threads in (1, 2, 3):
-        sim = warpsph.Simulation(case, threads=threads)
-        assert all(len(launch.commands) == threads for launch in sim.solver.plan.before_dt)
-        for _ in range(40):
-            sim.step()
-        states.append({name: getattr(sim.state, name).numpy().copy() for name in ("x", "v", "drho", "pressure")})
-        states[-1]["time"] = sim.time
-        sim.close()
+    states = [_run(case, threads, "full") for threads in (1, 2, 3)]
     for other in states[1:]:
         assert other["time"] == states[0]["time"]
-        for name in ("x", "v", "drho", "pressure"):
+        for name in STATE:
             assert np.array_equal(other[name], states[0][name]), name
     # and the run did something: the fluid has started to move
     assert np.abs(states[0]["v"][:, 0]).max() > 0
+
+
+def test_half_lists_bit_stable_for_a_thread_count(small_chunks):
+    """Two runs on the same number of threads agree bit for bit; runs on 1, 2 and 3 threads
+    (one, two and three chunk rows of PairSums) agree with the full-list run to roundoff: the
+    velocities to ~2e-7 of their scale (fp32 epsilon 6e-8 times a few: each sum of ~35 terms is
+    reordered), the positions exactly at 40 steps. The density deviations are themselves sums of
+    roundoff at this point of a start-up flow from rest (|drho| ~ 1e-6 rho0, continuity terms
+    that cancel), so reordering them changes their last digits by percent of their scale: the
+    comparison with float64 (tests/test_regression_half_lists.py) is the test of their accuracy."""
+    case = warpsph.poiseuille(n_across=10)
+    full = _run(case, 1, "full")
+    for threads in (1, 2, 3):
+        first, second = _run(case, threads, "half"), _run(case, threads, "half")
+        for name in STATE:
+            assert np.array_equal(first[name], second[name]), (threads, name)
+        assert first["time"] == full["time"]
+        np.testing.assert_array_equal(first["x"], full["x"])
+        scale = np.abs(full["v"]).max()
+        assert scale > 0
+        assert np.abs(first["v"] - full["v"]).max() < 1e-6 * scale, threads
 
 
 def test_neighbour_list_overflow_names_the_shortfall():

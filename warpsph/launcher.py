@@ -18,6 +18,8 @@ from concurrent.futures import ThreadPoolExecutor
 import warp as wp
 
 from . import fpenv
+from .errors import ParameterError
+from .kernels import common
 
 
 def default_threads(device: str) -> int:
@@ -27,6 +29,24 @@ def default_threads(device: str) -> int:
     if env:
         return max(1, int(env))
     return max(1, min(os.cpu_count() or 1, 8))
+
+
+def resolve_pair_lists(choice: str | None, scheme, device: str) -> str:
+    """"full" or "half" (``common.PAIR_LISTS``) from ``choice``: "half", "full", or "auto" /
+    None (the environment's ``WARPSPH_PAIR_LISTS``, else auto): half lists on the CPU where the
+    scheme has a half-list pass, full lists on CUDA, where a pair pass would need atomics
+    (benchmarks/results.md, "Half lists")."""
+    if choice is None:
+        choice = os.environ.get("WARPSPH_PAIR_LISTS") or "auto"
+    if choice not in ("auto", *common.PAIR_LISTS):
+        raise ParameterError(f"pair_lists must be one of auto, {', '.join(common.PAIR_LISTS)}; got {choice!r}")
+    if choice == "auto":
+        on_cpu = not wp.get_device(device).is_cuda
+        return "half" if on_cpu and scheme.supports_half_lists() else "full"
+    if choice == "half" and not scheme.supports_half_lists():
+        raise ParameterError(f"pair_lists = 'half': scheme {scheme.label()!r} (viscosity_model "
+                             f"{scheme.viscosity_model!r}) has no half-list pass; use 'full' or 'auto'")
+    return choice
 
 
 #: below this many particles per chunk, handing a chunk to another thread (tens of microseconds

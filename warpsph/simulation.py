@@ -28,18 +28,21 @@ class Simulation:
     """Runs one case.
 
     device: "cpu" or "cuda[:N]"; threads: CPU threads for chunked launches;
-    capacity: particle slots (None: exactly the case's particles; open boundaries need more).
+    capacity: particle slots (None: exactly the case's particles; open boundaries need more);
+    pair_lists: "full", "half" or "auto" (None: ``WARPSPH_PAIR_LISTS`` or auto: half on the CPU
+    where the scheme has a half-list pass; ``warpsph.launcher.resolve_pair_lists``).
     """
 
     def __init__(self, case: Case, device: str = "cpu", threads: int | None = None,
-                 capacity: int | None = None, profile: bool = False):
+                 capacity: int | None = None, profile: bool = False, pair_lists: str | None = None):
         self.case = case
         self.params = case.params
         self.device = check_device(device)
         if capacity is None:
             capacity = case.capacity  # open-boundary cases ask for spare slots
         self.model, self.state = builder.build(case.particles, case.params, self.device, capacity)
-        self.solver = Solver(self.model, self.state, case.params, case.extent, threads=threads, profile=profile)
+        self.solver = Solver(self.model, self.state, case.params, case.extent, threads=threads, profile=profile,
+                             pair_lists=pair_lists)
         #: open-boundary runtime (warpsph.boundaries) when the case has entry/exit layers
         spec = case.open_boundaries
         self.boundaries = spec.attach(self.solver) if spec is not None else None

@@ -27,7 +27,7 @@ import warp as wp
 from . import fpenv
 from .errors import CapacityError, ParameterError
 from .kernels import common, density, integrate, neighbour_list
-from .launcher import Launcher
+from .launcher import Launcher, resolve_pair_lists
 from .neighbours import NeighbourGrid
 from .params import ResolvedParams
 from .state import Model, State, particle_struct
@@ -75,7 +75,8 @@ class SolverContext:
     params, particles, neighbours, rates, control: the ``wp.struct`` instances the kernels
     take as P, S, N, R, T (``kernels/structs.py``); accel_max: per evaluation stage, the
     per-chunk slots of max |a| (stage 0 sets dt); resolved: the host-side parameters;
-    model, state: the host objects over the same arrays (for host-side reads).
+    model, state: the host objects over the same arrays (for host-side reads); pair_sums: the
+    per-chunk sums of a half-list pass (``kernels/structs.py``).
     """
 
     config: common.KernelConfig
@@ -92,6 +93,7 @@ class SolverContext:
     control: Any
     accel_max: tuple
     request_rebuild: Callable[[], None]
+    pair_sums: Any = None  # with half lists: the PairSums struct (per-chunk rate sums), else None
 
 
 class Solver:
@@ -99,18 +101,22 @@ class Solver:
 
     ``extent``: ((3,), (3,)) bounds of where particles can be [m], to size the hash grid.
     ``threads``: CPU threads for chunked launches (None: all cores, at most 8).
+    ``pair_lists``: "full", "half" or "auto" (None: ``WARPSPH_PAIR_LISTS`` or auto; see
+    :func:`resolve_pair_lists`). Half lists change only the order of summation: the result is
+    bit-stable for a given number of threads, and full lists give the same bits for any.
     """
 
     def __init__(self, model: Model, state: State, params: ResolvedParams, extent, threads: int | None = None,
-                 profile: bool = False):
+                 profile: bool = False, pair_lists: str | None = None):
         self.model = model
         self.state = state
         self.params = params
         device = model.device
         numerics = params.numerics
         self.scheme = numerics.make_scheme()
+        self.pair_lists = resolve_pair_lists(pair_lists, self.scheme, device)
         self.config = common.KernelConfig(precision=numerics.precision, dim=numerics.dim, smoothing=numerics.kernel,
-                                          periodic=params.periodic_axes)
+                                          periodic=params.periodic_axes, pair_lists=self.pair_lists)
         k = common.build(self.config)
         scalar, vec3 = k.scalar, k.vec3
         self.launcher = Launcher(device, threads)
@@ -138,11 +144,16 @@ class Solver:
         control.speed_max = self.reductions[2 * nc : 3 * nc]
         self._motion = self.reductions[nc : 3 * nc]  # both of the corrector's maxima, zeroed in one call
         self._dt_host = wp.zeros(1, dtype=scalar, device="cpu", pinned=wp.get_device(device).is_cuda)
+        pair_sums = None
+        if self.pair_lists == "half":
+            # zero between evaluations: the pass that finishes the rates zeroes what it read
+            pair_sums = k.PairSums()
+            pair_sums.sums = wp.zeros((nc, n), dtype=k.PairSum, device=device)
         self.context = SolverContext(
             config=self.config, resolved=params, model=model, state=state, device=device, launcher=self.launcher,
             capacity=n, params=params.to_warp(), particles=particle_struct(model, state), neighbours=lists,
             rates=rates, control=control, accel_max=(self.reductions[0:nc], self.reductions[3 * nc : 4 * nc]),
-            request_rebuild=self.request_rebuild)
+            request_rebuild=self.request_rebuild, pair_sums=pair_sums)
         self.profile = PhaseTimer(profile)
         self._rebuild_needed = True
         self.last_dt = math.nan

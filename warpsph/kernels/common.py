@@ -34,6 +34,15 @@ from ..kinds import FLUID, INACTIVE, WALL
 from . import dims, smoothing, structs
 
 
+#: What a Verlet list holds. "full": every neighbour j of i, so a pair is in both lists; a pass
+#: sums over i's list and writes only i (any number of threads, any device). "half": each pair
+#: once, in the list of the particle that owns it (:func:`owns_pair`); a pass evaluates the
+#: pair once and applies it to both particles (``kernels/rates_morris_pairs.py``): half the
+#: pair work, for writes to other particles' slots -- which a CPU launch, one thread running
+#: its rows in order, makes without atomics.
+PAIR_LISTS = ("full", "half")
+
+
 @dataclass(frozen=True)
 class KernelConfig:
     """Compile-time choices: one set of kernels is built (and cached) per distinct config."""
@@ -42,8 +51,11 @@ class KernelConfig:
     dim: int = 2
     smoothing: str = "gaussian"  # see smoothing.SUPPORT_FACTOR
     periodic: tuple = ()  # the periodic axes, e.g. (0,) or (0, 1)
+    pair_lists: str = "full"  # "full": every neighbour in every list | "half": each pair once (PAIR_LISTS)
 
     def __post_init__(self):
+        if self.pair_lists not in PAIR_LISTS:
+            raise ValueError(f"pair_lists must be one of {', '.join(PAIR_LISTS)}; got {self.pair_lists!r}")
         axes = tuple(sorted({int(a) for a in self.periodic}))
         if any(a < 0 or a >= self.dim for a in axes):
             raise ValueError(f"periodic axes {self.periodic!r} must lie in 0 .. dim - 1 = {self.dim - 1}")
@@ -200,6 +212,7 @@ def build(config: KernelConfig) -> SimpleNamespace:
     return SimpleNamespace(config=config, types=t, scalar=scalar, vec3=vec3, matd=t.matd, Params=Params,
                            Particles=Particles, velocity_of=velocity_of, drho_of=drho_of,
                            Neighbours=structs.neighbour_struct(scalar), Rates=structs.rates_struct(scalar),
+                           PairSum=structs.pair_sum_struct(scalar), PairSums=structs.pair_sums_struct(scalar),
                            StepControl=structs.control_struct(scalar), Pair=Pair, Index=Index,
                            n_images=config.n_images, image_bits=config.image_bits, image_point=image_point,
                            image_code=image_code, pair_vector=pair_vector, W=W, grad_W=grad_W, smoothing=kern,
@@ -223,11 +236,42 @@ def not_wall(k: int):
     return k != WALL and k != INACTIVE
 
 
+@wp.func
+def owns_pair(i: int, ki: int, j: int, kj: int):
+    """Whether the pair (i, j) is stored in i's half list: a wall dummy owns its pairs with
+    non-walls (so a dummy's list holds every fluid, entry and exit neighbour, all that its
+    extrapolated velocity needs), any other pair belongs to the lower slot index. Walls never
+    change kind, and the other kind changes keep the rule, so a list stays valid until its rebuild."""
+    if ki == WALL and kj != WALL:
+        return True
+    if kj == WALL and ki != WALL:
+        return False
+    return i < j
+
+
 # -- the loop template ------------------------------------------------------------------------
 @functools.lru_cache(maxsize=None)
 def verlet_sum(config: KernelConfig, pair, Centre, Acc, wanted=active):
     """``loop(P, S, N, i, c, acc) -> acc``: ``pair`` folded over particle i's Verlet list,
-    over the j whose kind passes ``wanted`` and with 0 < r < support."""
+    over the j whose kind passes ``wanted`` and with 0 < r < support: every neighbour of i,
+    so ``config`` must have full lists (see :func:`verlet_own_sum` for half lists)."""
+    if config.pair_lists != "full":
+        raise ValueError("verlet_sum folds over every neighbour: it needs full lists (KernelConfig.pair_lists"
+                         f" = 'full'), not {config.pair_lists!r}; a half-list pass uses verlet_own_sum")
+    return _verlet_loop(config, pair, Centre, Acc, wanted)
+
+
+@functools.lru_cache(maxsize=None)
+def verlet_own_sum(config: KernelConfig, pair, Centre, Acc, wanted=active):
+    """``loop(P, S, N, i, c, acc) -> acc`` as :func:`verlet_sum`, over the entries stored in
+    i's list whatever the lists hold: with full lists every neighbour, with half lists the pairs
+    i owns (:func:`owns_pair`), which a pair body applies to both particles -- or, for a wall
+    dummy i and ``wanted = not_wall``, every neighbour that its extrapolation reads."""
+    return _verlet_loop(config, pair, Centre, Acc, wanted)
+
+
+@functools.lru_cache(maxsize=None)
+def _verlet_loop(config: KernelConfig, pair, Centre, Acc, wanted):
     k = build(config)
     Params, Particles, Neighbours, Pair = k.Params, k.Particles, k.Neighbours, k.Pair
     pair_vector = k.pair_vector

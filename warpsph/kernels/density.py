@@ -28,9 +28,25 @@ def build(config: common.KernelConfig):
 
     @wp.func
     def mass_pair(P: Params, S: Particles, N: Neighbours, c: Index, nb: Pair, acc: scalar):
+        if nb.r2 == zero:
+            return acc  # i itself: its term starts the sum (the Verlet loop skips r = 0 too)
         return acc + S.mass[nb.j] * W(wp.sqrt(nb.r2), P)
 
-    loop = common.verlet_sum(config, mass_pair, Index, scalar)
+    if config.pair_lists == "full":
+        neighbours = common.verlet_sum(config, mass_pair, Index, scalar)
+
+        @wp.func
+        def loop(P: Params, S: Particles, N: Neighbours, i: int, c: Index, acc: scalar):
+            return neighbours(P, S, N, i, c, acc)
+
+    else:
+        # a half list lacks the lower slots and the walls: query the grid (valid until the
+        # rebuild, as the lists are), in its order of neighbours
+        neighbours = common.grid_sum(config, mass_pair, Index, scalar)
+
+        @wp.func
+        def loop(P: Params, S: Particles, N: Neighbours, i: int, c: Index, acc: scalar):
+            return neighbours(P, S, N, S.x[i], c, acc)
 
     @common.kernel
     def summation_density(P: Params, S: Particles, N: Neighbours, R: Rates, offset: int):

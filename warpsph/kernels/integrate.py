@@ -21,15 +21,53 @@ from . import common, eos, shifting
 
 
 @functools.lru_cache(maxsize=None)
-def build(config: common.KernelConfig):
+def build_correct(config: common.KernelConfig):
+    """``correct(P, S, R, N, T, i, chunk)``: the corrector of particle i (a kernel that finishes
+    the rates of the evaluation at * first calls it after them: ``kernels/rates_morris_pairs.py``)."""
     k = common.build(config)
-    scalar, vec3 = k.scalar, k.vec3
+    scalar = k.scalar
     Params, Particles, Neighbours, Rates, StepControl = k.Params, k.Particles, k.Neighbours, k.Rates, k.StepControl
     pressure_of = eos.build(scalar)
     shift_displacement = shifting.build_shift(scalar)
     half = scalar(0.5)
     two = scalar(2.0)
+
+    @wp.func
+    def correct(P: Params, S: Particles, R: Rates, N: Neighbours, T: StepControl, i: int, chunk: int):
+        ki = S.kind[i]
+        if ki == INACTIVE:
+            return
+        dt = T.dt[0]
+        hdt = half * dt
+        if ki == FLUID:
+            v_half = S.v_saved[i] + hdt * R.accel[i]
+            S.v[i] = two * v_half - S.v_saved[i]
+            x_new = S.x_saved[i] + dt * v_half
+            if P.shifting_coefficient > scalar(0.0):
+                x_new = x_new + shift_displacement(R.concentration_gradient[i], wp.length(S.v[i]), dt,
+                                                   P.shifting_coefficient, scalar(1.0) / P.inv_h, P.shift_max)
+            S.x[i] = x_new
+        elif ki != WALL:
+            S.x[i] = S.x_saved[i] + dt * S.v[i]
+        d = S.drho_saved[i] + dt * R.drho_rate[i]
+        S.drho[i] = d
+        S.pressure[i] = pressure_of(d, P.rho0, P.bulk_modulus)
+        if ki != WALL:
+            wp.atomic_max(T.displacement_max, chunk, wp.length(S.x[i] - N.x_at_build[i]))
+            wp.atomic_max(T.speed_max, chunk, wp.length(S.v[i]))
+
+    return correct
+
+
+@functools.lru_cache(maxsize=None)
+def build(config: common.KernelConfig):
+    k = common.build(config)
+    scalar, vec3 = k.scalar, k.vec3
+    Params, Particles, Neighbours, Rates, StepControl = k.Params, k.Particles, k.Neighbours, k.Rates, k.StepControl
+    pressure_of = eos.build(scalar)
+    half = scalar(0.5)
     periodic = len(config.periodic) > 0
+    correct = build_correct(config)
 
     @common.kernel
     def predictor(P: Params, S: Particles, R: Rates, T: StepControl, offset: int):
@@ -53,28 +91,7 @@ def build(config: common.KernelConfig):
     def corrector(P: Params, S: Particles, R: Rates, N: Neighbours, T: StepControl, offset: int, chunk: int):
         """The corrector; max displacement since the grid build and max |v| into slot ``chunk``
         of ``T.displacement_max`` and ``T.speed_max``."""
-        i = wp.tid() + offset
-        ki = S.kind[i]
-        if ki == INACTIVE:
-            return
-        dt = T.dt[0]
-        hdt = half * dt
-        if ki == FLUID:
-            v_half = S.v_saved[i] + hdt * R.accel[i]
-            S.v[i] = two * v_half - S.v_saved[i]
-            x_new = S.x_saved[i] + dt * v_half
-            if P.shifting_coefficient > scalar(0.0):
-                x_new = x_new + shift_displacement(R.concentration_gradient[i], wp.length(S.v[i]), dt,
-                                                   P.shifting_coefficient, scalar(1.0) / P.inv_h, P.shift_max)
-            S.x[i] = x_new
-        elif ki != WALL:
-            S.x[i] = S.x_saved[i] + dt * S.v[i]
-        d = S.drho_saved[i] + dt * R.drho_rate[i]
-        S.drho[i] = d
-        S.pressure[i] = pressure_of(d, P.rho0, P.bulk_modulus)
-        if ki != WALL:
-            wp.atomic_max(T.displacement_max, chunk, wp.length(S.x[i] - N.x_at_build[i]))
-            wp.atomic_max(T.speed_max, chunk, wp.length(S.v[i]))
+        correct(P, S, R, N, T, wp.tid() + offset, chunk)
 
     @wp.func
     def wrapped(x: scalar, lo: scalar, length: scalar):

@@ -7,6 +7,9 @@ cells (the cells of a 3x3 block hold ~2.9 times the particles of the support dis
 times those of the support sphere) and
 re-check the distance against the support. The list stays valid until some particle has
 moved half the skin (the solver's rebuild criterion).
+
+With half lists (``KernelConfig.pair_lists = "half"``) a pair is stored once, in the list of
+the particle that owns it (``common.owns_pair``).
 """
 
 import functools
@@ -22,16 +25,21 @@ def build(config: common.KernelConfig):
     k = common.build(config)
     Params, Particles, Neighbours, Pair = k.Params, k.Particles, k.Neighbours, k.Pair
     bits = config.image_bits
+    half = config.pair_lists == "half"
 
     @wp.struct
     class Row:
         i: int
+        kind: int  # kind[i]
         capacity: int  # entries a list holds
 
     @wp.func
     def add_entry(P: Params, S: Particles, N: Neighbours, c: Row, nb: Pair, n: int):
         if nb.j == c.i and nb.image == 0:
             return n
+        if half:
+            if not common.owns_pair(c.i, c.kind, nb.j, nb.kind):
+                return n
         if n < c.capacity:
             N.entries[c.i, n] = (nb.j << bits) | nb.image
         return n + 1
@@ -43,11 +51,12 @@ def build(config: common.KernelConfig):
         """Particle i's list, and its true length (before clipping to the capacity) into
         ``N.count_max[chunk]``, so that the host can name the shortfall of an overflow."""
         i = wp.tid() + offset
-        if S.kind[i] == INACTIVE:
+        ki = S.kind[i]
+        if ki == INACTIVE:
             N.counts[i] = 0
             return
         capacity = N.entries.shape[1]
-        n = loop(P, S, N, S.x[i], Row(i, capacity), int(0))
+        n = loop(P, S, N, S.x[i], Row(i, ki, capacity), int(0))
         N.counts[i] = wp.min(n, capacity)
         wp.atomic_max(N.count_max, chunk, n)
 

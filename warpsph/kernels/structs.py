@@ -7,6 +7,10 @@
 * ``Neighbours`` (``N``): the hash grid, the Verlet lists built from it and the positions
   they were built from.
 * ``Rates`` (``R``): what one rate evaluation writes and the integrator reads.
+* ``PairSums`` (``H``): with half lists, the rate sums per chunk of the launch (each pair is
+  added to both of its particles, and a particle's pairs can lie in several chunks): chunk c
+  adds into row c only, so no two threads write one element; the pass that finishes the rates
+  adds the rows in chunk order (bit-stable for a given number of threads) and zeroes them.
 * ``StepControl`` (``T``): the step's dt (a one-element device array, so that a recorded
   launch or a CUDA graph reads the current value) and the per-chunk maxima the corrector
   reduces into (displacement since the grid build, |v|).
@@ -102,6 +106,33 @@ def rates_struct(scalar):
         interactions: wp.array(dtype=wp.int64)  # pairs within the support per particle
 
     return Rates
+
+
+@functools.lru_cache(maxsize=None)
+def pair_sum_struct(scalar):
+    """One particle's rate sums (an element of ``PairSums.sums``, and a pass's accumulator):
+    the fields a pair adds to sit in one 32-byte record (fp32), one cache line per scatter."""
+    vec3 = wp.types.vector(3, scalar)
+
+    @wp.struct
+    class PairSum:
+        accel: vec3  # sum of the pair terms of dv/dt, body force not included [m/s^2]
+        concentration_gradient: vec3  # rho0 grad C [kg/m^4]
+        drho_rate: scalar  # d(rho)/dt [kg/(m^3 s)]
+        interactions: wp.int32  # pairs within the support
+
+    return PairSum
+
+
+@functools.lru_cache(maxsize=None)
+def pair_sums_struct(scalar):
+    PairSum = pair_sum_struct(scalar)
+
+    @wp.struct
+    class PairSums:
+        sums: wp.array2d(dtype=PairSum)  # (chunks, capacity): chunk c's partial sums per particle
+
+    return PairSums
 
 
 @functools.lru_cache(maxsize=None)

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, ClassVar
 
-from ..kernels import integrate, rates_morris, rates_strain, wall_velocity
+from ..kernels import integrate, rates_morris, rates_morris_pairs, rates_strain, wall_velocity
 
 
 @dataclass(frozen=True)
@@ -42,6 +42,9 @@ VISCOUS_TERMS: dict[str, Callable] = {
     "morris": _morris,  # Morris et al. (1997): one fused loop
     "strain": rates_strain.record,  # the paper's eqs. 9-10: strain rate, then momentum
 }
+
+#: viscous terms with a half-list rate pass (``KernelConfig.pair_lists = "half"``)
+HALF_LIST_TERMS = ("morris",)
 
 #: dummy-velocity model -> the passes that set the dummies' velocities, ``record(ctx) -> [launch]``
 WALL_MODELS: dict[str, Callable] = {
@@ -86,9 +89,16 @@ class Scheme:
     def rate_passes(self, ctx, accel_max) -> list:
         return VISCOUS_TERMS[self.viscosity_model](ctx, accel_max)
 
+    def supports_half_lists(self) -> bool:
+        """Whether this scheme's rate passes can run on half lists (``step_plan`` on a context
+        whose ``config.pair_lists`` is "half")."""
+        return self.viscosity_model in HALF_LIST_TERMS
+
     def step_plan(self, ctx, boundary_launches=()) -> StepPlan:
         """The recorded launches of one step on the solver's context ``ctx``;
         ``boundary_launches`` run before the rate passes of every evaluation."""
+        if ctx.config.pair_lists == "half":
+            return self.half_list_plan(ctx, boundary_launches)
         walls = self.wall_passes(ctx)
         boundaries = list(boundary_launches)
 
@@ -99,6 +109,25 @@ class Scheme:
             before_dt=tuple(evaluation(0)),
             after_dt=(integrate.record_predictor(ctx), *evaluation(1), integrate.record_corrector(ctx)),
             refresh=tuple(walls),
+        )
+
+    def half_list_plan(self, ctx, boundary_launches=()) -> StepPlan:
+        """The step on half lists (``kernels/rates_morris_pairs.py``): per evaluation the pair
+        pass, then the pass that finishes its rates -- at * the corrector does that. Where no
+        boundary launch runs between them, the pair pass extrapolates the dummy velocities
+        itself (the boundaries' layer states are read by the extrapolation, so it stays before them)."""
+        if not self.supports_half_lists():
+            raise ValueError(f"the {self.viscosity_model!r} viscous term has no half-list pass "
+                             f"(half lists: {', '.join(HALF_LIST_TERMS)})")
+        boundaries = list(boundary_launches)
+        fuse_walls = self.wall_velocity == "extrapolated" and not boundaries
+        walls = [] if fuse_walls else self.wall_passes(ctx)
+        pairs = rates_morris_pairs.record(ctx, fuse_walls)
+        return StepPlan(
+            before_dt=(*walls, *boundaries, pairs, rates_morris_pairs.record_finish(ctx, ctx.accel_max[0])),
+            after_dt=(integrate.record_predictor(ctx), *walls, *boundaries, pairs,
+                      rates_morris_pairs.record_finish_and_correct(ctx, ctx.accel_max[1])),
+            refresh=tuple(self.wall_passes(ctx)),
         )
 
     def label(self) -> str:
