@@ -60,6 +60,7 @@ def test_chunked_launches_match_single_thread(monkeypatch):
 
     # chunk even this small case (the launcher keeps small launches on one thread by default)
     monkeypatch.setattr(warpsph.launcher, "MIN_PARTICLES_PER_CHUNK", 1)
+    monkeypatch.setattr(warpsph.launcher, "MIN_PARTICLES_PER_NEIGHBOUR_CHUNK", 1)
     a = Setup("strain", "extrapolated", threads=1, seed=7)
     b = Setup("strain", "extrapolated", threads=2, seed=7)
     assert b.solver.launcher.n_chunks == 2

@@ -27,6 +27,7 @@ def small_chunks(monkeypatch):
 
     # chunk even this small case (small launches stay on one thread by default)
     monkeypatch.setattr(warpsph.launcher, "MIN_PARTICLES_PER_CHUNK", 1)
+    monkeypatch.setattr(warpsph.launcher, "MIN_PARTICLES_PER_NEIGHBOUR_CHUNK", 1)
 
 
 @pytest.mark.parametrize("scheme", ["default", "paper"])

@@ -13,7 +13,7 @@ the per-step Python overhead to a few microseconds per launch.
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
+import threading
 
 import warp as wp
 
@@ -49,23 +49,74 @@ def resolve_pair_lists(choice: str | None, scheme, device: str) -> str:
     return choice
 
 
-#: below this many particles per chunk, handing a chunk to another thread (tens of microseconds
-#: of wake-up and locking per launch) costs more than it saves: measured on 2 cores, two chunks
-#: ran 560 particles at 0.84x of one, 1920 at 1.2-1.35x, 7040 at 1.4-1.6x
-MIN_PARTICLES_PER_CHUNK = 768
+#: Below this many particles per chunk, handing a chunk to another thread costs more than it
+#: saves. A hand-off (wake a worker, join it) costs ~15-25 us on 2 loaded cores
+#: (benchmarks/launch_overhead.py), so a streaming pass (the integrator stages, ~10-20 ns per
+#: particle) only gains from a second core at several thousand particles, while a pass over
+#: neighbours (~0.3-1 us per particle) gains from about a hundred.
+MIN_PARTICLES_PER_CHUNK = 4096
+#: the same for passes over each particle's neighbours (``Launcher.record(..., neighbours=True)``)
+MIN_PARTICLES_PER_NEIGHBOUR_CHUNK = 128
+
+
+class _Worker:
+    """A thread that runs one callable per hand-off: two locks used as binary semaphores (the
+    cheapest wake-up Python has; an executor's futures and conditions cost ~10 us more per
+    hand-off). It flushes denormals for good (it only runs kernels; see fpenv)."""
+
+    def __init__(self, name: str):
+        self._go = threading.Lock()
+        self._go.acquire()
+        self._done = threading.Lock()
+        self._done.acquire()
+        self._task = None
+        self._error = None
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        fpenv.set_flush_to_zero()
+        while True:
+            self._go.acquire()
+            task = self._task
+            if task is None:
+                return
+            try:
+                task()
+            except BaseException as e:  # handed to the caller in wait()
+                self._error = e
+            self._done.release()
+
+    def start(self, task) -> None:
+        self._task = task
+        self._go.release()
+
+    def wait(self) -> None:
+        self._done.acquire()
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise error
+
+    def stop(self) -> None:
+        self._task = None
+        self._go.release()
+        self._thread.join()
 
 
 class RecordedLaunch:
     """One kernel over [0, n) split into chunks; ``args(offset, chunk)`` gives each chunk's inputs.
 
-    Chunk c always writes reduction slot c; fewer chunks than threads are used when n is small."""
+    Chunk c always writes reduction slot c; fewer chunks than threads are used when n is small
+    (fewer than ``min_per_chunk`` particles a chunk)."""
 
-    def __init__(self, kernel, n: int, n_chunks: int, args, device: str, pool):
+    def __init__(self, kernel, n: int, n_chunks: int, args, device: str, workers,
+                 min_per_chunk: int | None = None):
         self.kernel = kernel
         #: the kernel's name (for the phase timer)
         self.name = kernel.func.__name__
-        self.pool = pool
-        n_chunks = max(1, min(n_chunks, n // MIN_PARTICLES_PER_CHUNK))
+        self.workers = workers
+        least = MIN_PARTICLES_PER_CHUNK if min_per_chunk is None else min_per_chunk
+        n_chunks = max(1, min(n_chunks, n // max(1, least)))
         bounds = [n * c // n_chunks for c in range(n_chunks + 1)]
         self.commands = []
         for c in range(n_chunks):
@@ -76,34 +127,38 @@ class RecordedLaunch:
                 )
 
     def __call__(self) -> None:
-        if self.pool is None or len(self.commands) == 1:
+        if not self.workers or len(self.commands) == 1:
             for cmd in self.commands:
                 cmd.launch()
         else:
             # the calling thread runs the first chunk itself: one hand-off fewer per launch
-            pending = [self.pool.submit(cmd.launch) for cmd in self.commands[1:]]
-            self.commands[0].launch()
-            for f in pending:
-                f.result()
+            started = self.workers[: len(self.commands) - 1]
+            for worker, cmd in zip(started, self.commands[1:]):
+                worker.start(cmd.launch)
+            try:
+                self.commands[0].launch()
+            finally:
+                for worker in started:
+                    worker.wait()
 
 
 class Launcher:
     def __init__(self, device: str, threads: int | None = None):
         self.device = device
         self.threads = default_threads(device) if threads is None else max(1, int(threads))
-        # worker threads only run kernels: flush denormals there for good (see fpenv)
-        self.pool = (ThreadPoolExecutor(self.threads - 1, thread_name_prefix="warpsph",
-                                        initializer=fpenv.set_flush_to_zero)
-                     if self.threads > 1 else None)
+        self.workers = [_Worker(f"warpsph-{k}") for k in range(self.threads - 1)]
 
     @property
     def n_chunks(self) -> int:
         return self.threads
 
-    def record(self, kernel, n: int, args) -> RecordedLaunch:
-        return RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.pool)
+    def record(self, kernel, n: int, args, neighbours: bool = False) -> RecordedLaunch:
+        """``kernel`` over n particles in chunks; ``neighbours``: a pass over each particle's
+        neighbours, worth splitting at fewer particles (``MIN_PARTICLES_PER_NEIGHBOUR_CHUNK``)."""
+        least = MIN_PARTICLES_PER_NEIGHBOUR_CHUNK if neighbours else MIN_PARTICLES_PER_CHUNK
+        return RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.workers, least)
 
     def close(self) -> None:
-        if self.pool is not None:
-            self.pool.shutdown(wait=True)
-            self.pool = None
+        for worker in self.workers:
+            worker.stop()
+        self.workers = []

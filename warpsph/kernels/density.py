@@ -71,4 +71,5 @@ def record_pressure(ctx):
 
 def record_summation(ctx):
     return ctx.launcher.record(build(ctx.config)[1], ctx.capacity,
-                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, offset])
+                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, offset],
+                               neighbours=True)

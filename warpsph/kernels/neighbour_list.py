@@ -65,4 +65,5 @@ def build(config: common.KernelConfig):
 
 def record(ctx):
     return ctx.launcher.record(build(ctx.config), ctx.capacity,
-                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, offset, chunk])
+                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, offset, chunk],
+                               neighbours=True)

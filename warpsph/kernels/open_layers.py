@@ -208,9 +208,9 @@ def build(config: common.KernelConfig):
 def record_layer_state(ctx, ports):
     """The recorded (chunked) launch; ``ports``: the ``Ports`` struct of the runtime."""
     return ctx.launcher.record(build(ctx.config)[0], ctx.capacity,
-                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ports, offset])
+                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ports, offset], neighbours=True)
 
 
 def record_wall_density(ctx, ports):
     return ctx.launcher.record(build(ctx.config)[1], ctx.capacity,
-                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ports, offset])
+                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ports, offset], neighbours=True)

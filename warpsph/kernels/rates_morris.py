@@ -90,4 +90,5 @@ def record(ctx, accel_max):
     """The recorded (chunked) launch; ``accel_max``: the per-chunk slots of this evaluation's max |a|."""
     return ctx.launcher.record(
         build(ctx.config), ctx.capacity,
-        lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, accel_max, offset, chunk])
+        lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, accel_max, offset, chunk],
+        neighbours=True)

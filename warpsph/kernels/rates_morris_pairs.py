@@ -191,7 +191,8 @@ def record(ctx, fuse_walls: bool):
     """The recorded (chunked) pair pass; ``fuse_walls``: extrapolate the dummy velocities in it."""
     return ctx.launcher.record(
         build(ctx.config, fuse_walls), ctx.capacity,
-        lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.pair_sums, offset, chunk])
+        lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.pair_sums, offset, chunk],
+        neighbours=True)
 
 
 def record_finish(ctx, accel_max):

@@ -105,8 +105,9 @@ def record(ctx, accel_max):
     strain, momentum_pass = build(ctx.config)
     return [
         ctx.launcher.record(strain, ctx.capacity,
-                            lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, offset]),
+                            lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, offset],
+                            neighbours=True),
         ctx.launcher.record(momentum_pass, ctx.capacity,
                             lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, accel_max,
-                                                   offset, chunk]),
+                                                   offset, chunk], neighbours=True),
     ]

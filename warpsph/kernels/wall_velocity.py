@@ -55,4 +55,4 @@ def build(config: common.KernelConfig):
 def record(ctx):
     """The recorded (chunked) launch over every slot; ``ctx``: the solver's context."""
     return ctx.launcher.record(build(ctx.config), ctx.capacity,
-                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, offset])
+                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, offset], neighbours=True)
