@@ -2,8 +2,9 @@
 
 Reports, per resolution (particles across the 1 mm gap) and precision: particle-steps per
 second, neighbour interactions per second, peak resident memory, and the cost per
-particle-step relative to the coarsest resolution (linear scaling = 1.0); the time per step
-split by phase; the speed-up from a second CPU thread; and, in the same run, the plain
+particle-step relative to 40 across (linear scaling = 1.0; the coarsest resolution if 40 is
+not measured); the time per step split by phase (``--phase-across``; this tree on its own and
+on full Verlet lists, and the baseline, each on 2 threads and 1); the speed-up from a second CPU thread; and, in the same run, the plain
 numpy + cKDTree implementation of the same step (benchmarks/numpy_sph.py) and optionally an
 earlier git revision of warpsph (``--baseline REV``). Each warpsph measurement runs in its own
 process so that peak memory is per configuration.
@@ -13,6 +14,7 @@ process so that peak memory is per configuration.
     python benchmarks/throughput.py --baseline 6631c27 --interleave 4   # + alternating pairs
     python benchmarks/throughput.py --peer pysph            # warpsph, PySPH, warpsph (peer_pysph.py)
     python benchmarks/throughput.py --dim 3                 # 3D plates beside 2D (throughput_3d.py)
+    python benchmarks/throughput.py --pair-lists full       # this tree on full Verlet lists
 
 On a shared machine the load changes between the measurement of this tree and the baseline's;
 ``--interleave N`` adds N pairs per resolution (fp32, <= 80 across) in which the two trees run
@@ -51,6 +53,8 @@ def worker(spec: dict) -> dict:
     else:
         case = warpsph.poiseuille(n_across=spec["across"], precision=spec["precision"])
     kwargs = {"threads": spec["threads"]} if spec.get("threads") else {}
+    if spec.get("pair_lists"):  # only this tree's Simulation knows the option (not a baseline's)
+        kwargs["pair_lists"] = spec["pair_lists"]
     sim = Simulation(case, **kwargs)
     for _ in range(10):  # warm-up: kernel loads, first grid build
         sim.step()
@@ -77,12 +81,19 @@ def worker(spec: dict) -> dict:
         for _ in range(n):
             prof.step()
         out["phases_ms_per_step"] = {k: v / n * 1e3 for k, v in prof.solver.profile.totals.items()}
+        plan = getattr(prof.solver, "plan", None)  # revisions before the scheme objects have none
+        if plan is not None:
+            launches = (*plan.before_dt, *plan.after_dt)
+            out["launches_per_step"] = {"launches": len(launches),
+                                        "chunked": sum(len(l.commands) > 1 for l in launches)}
     return out
 
 
 def run_worker(spec: dict, pythonpath: str | None = None) -> dict:
     """``spec`` measured in a subprocess importing warpsph from ``pythonpath`` (default: the tree
     this script is in, not whichever warpsph the interpreter would find first)."""
+    if pythonpath is not None:
+        spec = {k: v for k, v in spec.items() if k != "pair_lists"}  # an option of this tree only
     pythonpath = pythonpath or str(HERE.parent)
     env = dict(os.environ)
     env["PYTHONPATH"] = pythonpath + os.pathsep + env.get("PYTHONPATH", "")
@@ -115,6 +126,22 @@ def baseline_tree(rev: str) -> str:
     return path
 
 
+def phase_split(args, base, tree) -> list:
+    """(label, worker result with phases) at ``--phase-across`` across, fp32: this tree on its
+    lists and on full lists, on 2 threads and 1, and the baseline tree (if any) beside them."""
+    spec = dict(base, across=args.phase_across, precision="fp32", phases=True)
+    spec.pop("pair_lists", None)
+    runs = []
+    for threads in (2, 1):
+        if tree is not None:
+            runs.append((f"{args.baseline}, {threads} thr", run_worker(dict(spec, threads=threads), pythonpath=tree)))
+        runs.append((f"full lists, {threads} thr", run_worker(dict(spec, threads=threads, pair_lists="full"))))
+        runs.append((f"{args.pair_lists or 'auto'} lists, {threads} thr",
+                     run_worker(dict(spec, threads=threads, **({"pair_lists": args.pair_lists} if args.pair_lists
+                                                                else {})))))
+    return runs
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--worker", help=argparse.SUPPRESS)
@@ -127,6 +154,9 @@ def main(argv=None) -> int:
     p.add_argument("--interleave", type=int, default=0,
                    help="with --baseline: this many alternating pairs per resolution (median ratio)")
     p.add_argument("--no-record", action="store_true")
+    p.add_argument("--pair-lists", choices=["auto", "full", "half"], default=None,
+                   help="this tree's Verlet lists (default: the solver's auto, half on the CPU)")
+    p.add_argument("--phase-across", type=int, default=40, help="resolution of the per-phase split")
     p.add_argument("--peer", choices=["pysph"], help="time PySPH's poiseuille example between two warpsph runs "
                    "(40 across, fp32, unless one --across/--precision is given); see benchmarks/peer_pysph.py")
     p.add_argument("--peer-venv", default=None, help="PySPH's scratch venv (default ~/.cache/warpsph-peers/pysph)")
@@ -149,10 +179,12 @@ def main(argv=None) -> int:
         return throughput_3d.compare(args, run_worker)
 
     base = {"min_steps": args.min_steps, "min_seconds": args.min_seconds}
+    if args.pair_lists:
+        base["pair_lists"] = args.pair_lists
     rows = []
     for precision in args.precision:
         for n in args.across:
-            r = run_worker(dict(base, across=n, precision=precision, phases=(n == 40 and precision == "fp32")))
+            r = run_worker(dict(base, across=n, precision=precision))
             rows.append((precision, n, r))
             print(f"warpsph {precision} {n:4d} across: {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s, "
                   f"{r['peak_rss_mib']:.0f} MiB", flush=True)
@@ -161,12 +193,12 @@ def main(argv=None) -> int:
     for n, r in numpy_rows.items():
         print(f"numpy   fp64 {n:4d} across: {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s", flush=True)
     baseline, pair_ratios = {}, {}
-    if args.baseline:
-        tree = baseline_tree(args.baseline)
-        try:
+    tree = baseline_tree(args.baseline) if args.baseline else None
+    try:
+        phase_runs = phase_split(args, base, tree)
+        if args.baseline:
             for n in args.across:
-                if n <= 80:
-                    baseline[n] = run_worker(dict(base, across=n, precision="fp32"), pythonpath=tree)
+                baseline[n] = run_worker(dict(base, across=n, precision="fp32"), pythonpath=tree)
             for n in (n for n in args.across if n <= 80 and args.interleave > 0):
                 spec = dict(base, across=n, precision="fp32")
                 pair_ratios[n] = []
@@ -175,18 +207,21 @@ def main(argv=None) -> int:
                     rate = {t: run_worker(spec, pythonpath=t)["particle_steps_per_s"] for t in trees}
                     pair_ratios[n].append(rate[None] / rate[tree])
                     print(f"pair {k}, {n} across: ratio {pair_ratios[n][-1]:.3f}", flush=True)
-        finally:
+    finally:
+        if tree is not None:
             subprocess.run(["git", "worktree", "remove", "--force", tree], cwd=HERE.parent, capture_output=True)
 
+    # the cost per particle-step against 40 across (issue 14's linearity measure) where measured
+    ref_across = 40 if 40 in args.across else args.across[0]
     lines = ["Full predictor-corrector step (every pass, both stages, the dt reduction) on the periodic "
              "Poiseuille case (1 mm x 1 mm, Morris parameters), default scheme. Rates in millions per second.", "",
              "| precision | across | particles | M particle-steps/s | M interactions/s | cost per particle-step vs "
-             f"{args.across[0]} across | peak RSS MiB | 1-thread M p-steps/s | 2-thread speed-up | numpy M p-steps/s | "
+             f"{ref_across} across | peak RSS MiB | 1-thread M p-steps/s | 2-thread speed-up | numpy M p-steps/s | "
              "ratio to numpy |" + (f" {args.baseline} M p-steps/s | ratio to {args.baseline} |" if baseline else ""),
              "|" + "---|" * (11 + (2 if baseline else 0))]
     for precision in args.precision:
         sel = [(n, r) for prec, n, r in rows if prec == precision]
-        ref_cost = 1.0 / sel[0][1]["particle_steps_per_s"]
+        ref_cost = 1.0 / next(r for n, r in sel if n == ref_across)["particle_steps_per_s"]
         for n, r in sel:
             rate = r["particle_steps_per_s"]
             one = one_thread.get(n) if precision == "fp32" else None
@@ -208,13 +243,24 @@ def main(argv=None) -> int:
                   f"ratio of M particle-steps/s", "", "| across | pairs | median ratio | min | max |", "|---|---|---|---|---|"]
         for n, ratios in pair_ratios.items():
             lines.append(f"| {n} | {len(ratios)} | {statistics.median(ratios):.3f} | {min(ratios):.3f} | {max(ratios):.3f} |")
-    phases = next((r.get("phases_ms_per_step") for prec, n, r in rows if r.get("phases_ms_per_step")), None)
-    if phases:
-        total = sum(phases.values())
-        lines += ["", "Time per step by phase, fp32, 40 across (synchronised after each phase, so the sum "
-                  "exceeds the unprofiled step):", "", "| phase | ms/step | share |", "|---|---|---|"]
-        for k, v in sorted(phases.items(), key=lambda kv: -kv[1]):
-            lines.append(f"| {k} | {v:.3f} | {v / total:.0%} |")
+    if phase_runs:
+        lines += ["", f"Time per step by phase, fp32, {args.phase_across} across (synchronised after each phase, so "
+                  "the sum exceeds the unprofiled step); launches per step (chunked: split over threads):", "",
+                  "| phase | " + " | ".join(label for label, _ in phase_runs) + " |", "|---|" + "---|" * len(phase_runs)]
+        names = []
+        for _, r in phase_runs:
+            names += [k for k in r["phases_ms_per_step"] if k not in names]
+        names.sort(key=lambda k: -max(r["phases_ms_per_step"].get(k, 0.0) for _, r in phase_runs))
+        for k in names:
+            lines.append(f"| {k} | " + " | ".join(
+                f"{r['phases_ms_per_step'][k]:.3f}" if k in r["phases_ms_per_step"] else "-" for _, r in phase_runs) + " |")
+        lines.append("| **sum of phases** | " + " | ".join(
+            f"{sum(r['phases_ms_per_step'].values()):.3f}" for _, r in phase_runs) + " |")
+        lines.append("| unprofiled step (ms) | " + " | ".join(
+            f"{r['particles'] / r['particle_steps_per_s'] * 1e3:.3f}" for _, r in phase_runs) + " |")
+        lines.append("| launches per step (chunked) | " + " | ".join(
+            f"{r['launches_per_step']['launches']} ({r['launches_per_step']['chunked']})" if r.get("launches_per_step")
+            else "-" for _, r in phase_runs) + " |")
     table = "\n".join(lines)
     print(table)
     if not args.no_record:

@@ -34,7 +34,7 @@ class Slab:
     """Fluid layers between walls at z = 0 and z = N_FLUID dx, periodic in x and y."""
 
     def __init__(self, kernel="gaussian", viscosity_model="morris", wall_velocity="extrapolated", seed=0,
-                 repulsion_strength=0.0, jitter=0.15):
+                 repulsion_strength=0.0, jitter=0.15, pair_lists=None):
         numerics = NumericsParams(dx=DX, dim=3, kernel=kernel, viscosity_model=viscosity_model,
                                   wall_velocity=wall_velocity, precision="fp64",
                                   repulsion_strength=repulsion_strength)
@@ -66,7 +66,7 @@ class Slab:
         wp.copy(self.state.drho, drho)
         margin = (layers + 2) * DX
         extent = (np.array([-margin] * 3), np.array([L + margin, L + margin, N_FLUID * DX + margin]))
-        self.solver = Solver(self.model, self.state, self.params, extent, threads=1)
+        self.solver = Solver(self.model, self.state, self.params, extent, threads=1, pair_lists=pair_lists)
         self.solver.rebuild()
 
     def run(self):
@@ -98,13 +98,14 @@ class Slab:
 
 
 @functools.lru_cache(maxsize=None)
-def slab(kernel, viscosity_model, wall_velocity, repulsion_strength=0.0):
-    return Slab(kernel, viscosity_model, wall_velocity, repulsion_strength=repulsion_strength)
+def slab(kernel, viscosity_model, wall_velocity, repulsion_strength=0.0, pair_lists=None):
+    return Slab(kernel, viscosity_model, wall_velocity, repulsion_strength=repulsion_strength, pair_lists=pair_lists)
 
 
+@pytest.mark.parametrize("pair_lists", ["full", "half"])
 @pytest.mark.parametrize("kernel", ["gaussian", "wendland_c2"])
-def test_morris_extrapolated(kernel):
-    s = slab(kernel, "morris", "extrapolated", repulsion_strength=V_SCALE**2)
+def test_morris_extrapolated(kernel, pair_lists):
+    s = slab(kernel, "morris", "extrapolated", repulsion_strength=V_SCALE**2, pair_lists=pair_lists)
     got = s.run()
     ref = s.reference(got["x"])
     # the images of both periodic axes are in use: pairs across x, y and the xy diagonal

@@ -114,3 +114,26 @@ def test_a_new_scheme_is_one_class():
     finally:
         schemes.unregister("test-counting")
     assert "test-counting" not in schemes.names()
+
+
+def test_a_scheme_with_passes_of_its_own_keeps_full_lists():
+    """A subclass of the default scheme that replaces the rate passes runs them on full lists
+    under "auto" (the half-list plan would not run its passes), and cannot be put on half lists."""
+
+    class OwnPasses(DefaultScheme):
+        name = "test-own-passes"
+
+        def rate_passes(self, ctx, accel_max):
+            return super().rate_passes(ctx, accel_max)
+
+    schemes.register(OwnPasses)
+    try:
+        case = warpsph.poiseuille(n_across=8, scheme="test-own-passes")
+        sim = warpsph.Simulation(case, threads=1)
+        assert sim.solver.pair_lists == "full"
+        assert [l.name for l in sim.solver.plan.before_dt] == ["extrapolate_wall_velocity", "rates_morris"]
+        sim.close()
+        with pytest.raises(ParameterError, match="has no half-list pass"):
+            warpsph.Simulation(case, threads=1, pair_lists="half")
+    finally:
+        schemes.unregister("test-own-passes")

@@ -3,8 +3,12 @@
 Warp runs a CPU launch on one thread and releases the GIL while it runs, so launching
 ``threads`` chunks of the particle range concurrently uses that many cores. Every kernel
 takes ``offset`` (its first particle) and, where it reduces, ``chunk`` (its slot in the
-reduction array), so chunks never write the same element and the result does not depend on
-the number of threads. On CUDA one chunk covers everything.
+reduction array), so chunks never write the same element. On full Verlet lists the result
+does not depend on the number of threads; a half-list pass adds into its chunk's row of the
+per-chunk sums (``kernels/structs.py``, ``PairSums``), so its result is bit-stable for a given
+number of threads. On CUDA one chunk covers everything.
+
+:func:`resolve_pair_lists` picks the list layout for a device and scheme.
 
 Launches are recorded once (``wp.launch(..., record_cmd=True)``) and replayed, which keeps
 the per-step Python overhead to a few microseconds per launch.
@@ -34,15 +38,18 @@ def default_threads(device: str) -> int:
 def resolve_pair_lists(choice: str | None, scheme, device: str) -> str:
     """"full" or "half" (``common.PAIR_LISTS``) from ``choice``: "half", "full", or "auto" /
     None (the environment's ``WARPSPH_PAIR_LISTS``, else auto): half lists on the CPU where the
-    scheme has a half-list pass, full lists on CUDA, where a pair pass would need atomics
-    (benchmarks/results.md, "Half lists")."""
+    scheme has a half-list pass, full lists on CUDA, where a pair pass would need atomics."""
     if choice is None:
         choice = os.environ.get("WARPSPH_PAIR_LISTS") or "auto"
     if choice not in ("auto", *common.PAIR_LISTS):
         raise ParameterError(f"pair_lists must be one of auto, {', '.join(common.PAIR_LISTS)}; got {choice!r}")
+    on_cpu = not wp.get_device(device).is_cuda
     if choice == "auto":
-        on_cpu = not wp.get_device(device).is_cuda
         return "half" if on_cpu and scheme.supports_half_lists() else "full"
+    if choice == "half" and not on_cpu:
+        # a pair pass adds j's terms with plain loads and stores, which rows of one chunk can
+        # do in turn on a CPU thread; a CUDA launch runs its rows concurrently and would lose updates
+        raise ParameterError(f"pair_lists = 'half' runs on the CPU only, not on {device!r}; use 'full' or 'auto'")
     if choice == "half" and not scheme.supports_half_lists():
         raise ParameterError(f"pair_lists = 'half': scheme {scheme.label()!r} (viscosity_model "
                              f"{scheme.viscosity_model!r}) has no half-list pass; use 'full' or 'auto'")

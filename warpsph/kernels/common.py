@@ -10,6 +10,9 @@ is written once here, in two variants:
   rate passes. A list entry is ``j << image_bits | image``; ``image`` holds two bits per axis
   (bits 2a, 2a + 1 for axis a): 0 for j itself, 1 or 2 for j seen from x_i + L_a or x_i - L_a.
   Each pair is seen once as long as every period is longer than 2 (support + skin).
+  :func:`verlet_own_sum` is the same loop over whatever i's list holds: with half lists
+  (``KernelConfig.pair_lists = "half"``) the pairs i owns (:func:`owns_pair`), which a pair
+  body then applies to both particles (``kernels/rates_morris_pairs.py``).
 * :func:`grid_sum`: a ``wp.HashGrid`` query around any point (probes, open-boundary layers,
   the list build), with the query repeated from the point's periodic images: 3^k of them for
   k periodic axes, each tried only where the query sphere crosses that face of the box.

@@ -70,6 +70,8 @@ class Scheme:
     viscosity_model: str = "morris"
     wall_velocity: str = "extrapolated"
     shifting_coefficient: float = 0.0
+    #: whether the step has a half-list plan (:meth:`half_list_plan`; see supports_half_lists)
+    half_lists: ClassVar[bool] = False
 
     def __init__(self, numerics=None):
         """The scheme with the effective options of ``numerics`` (a NumericsParams; None: the
@@ -90,9 +92,12 @@ class Scheme:
         return VISCOUS_TERMS[self.viscosity_model](ctx, accel_max)
 
     def supports_half_lists(self) -> bool:
-        """Whether this scheme's rate passes can run on half lists (``step_plan`` on a context
-        whose ``config.pair_lists`` is "half")."""
-        return self.viscosity_model in HALF_LIST_TERMS
+        """Whether this scheme's step can run on half lists (``step_plan`` on a context whose
+        ``config.pair_lists`` is "half"): a scheme that opts in (``half_lists``) with a viscous
+        term of ``HALF_LIST_TERMS`` and the base class's rate passes -- a subclass with passes
+        of its own runs them on full lists until it has half-list versions."""
+        return (self.half_lists and self.viscosity_model in HALF_LIST_TERMS
+                and type(self).rate_passes is Scheme.rate_passes)
 
     def step_plan(self, ctx, boundary_launches=()) -> StepPlan:
         """The recorded launches of one step on the solver's context ``ctx``;

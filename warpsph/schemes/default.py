@@ -11,3 +11,4 @@ class DefaultScheme(Scheme):
     viscosity_model = "morris"
     wall_velocity = "extrapolated"
     shifting_coefficient = 5.0
+    half_lists = True  # on the CPU each pair is evaluated once (kernels/rates_morris_pairs.py)
