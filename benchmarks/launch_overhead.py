@@ -60,7 +60,7 @@ def main(argv=None) -> int:
         f.result()
 
     variants = [("one chunk, calling thread", single),
-                ("two chunks, worker woken by locks (launcher.py)", split),
+                ("two chunks, chunks claimed by the calling thread and a worker woken through a queue (launcher.py)", split),
                 ("two chunks, concurrent.futures executor (before)", executor)]
     for _, fn in variants:
         for _ in range(200):

@@ -80,3 +80,43 @@ def test_neighbour_list_overflow_names_the_shortfall():
     with pytest.raises(CapacityError, match=r"has \d+ neighbours within the query radius, more than the \d+ the lists hold"):
         sim.step()
     sim.close()
+
+
+def test_chunks_run_once_whichever_thread_claims_them():
+    """The launcher's chunks are claimed by the calling thread and the workers in turn: over
+    many calls every element is touched once per call (no chunk skipped or run twice), also
+    when a worker is kept busy and the calling thread runs its chunks; an error in a chunk
+    reaches the caller."""
+    import threading
+
+    import warp as wp
+
+    from warpsph.launcher import Launcher, RecordedLaunch
+
+    @wp.kernel
+    def bump(a: wp.array(dtype=wp.int32), offset: int):
+        i = wp.tid() + offset
+        a[i] = a[i] + 1
+
+    n, calls = 1000, 50
+    a = wp.zeros(n, dtype=wp.int32, device="cpu")
+    launcher = Launcher("cpu", 3)
+    launch = RecordedLaunch(bump, n, 5, lambda offset, chunk: [a, offset], "cpu", launcher.workers, 1)
+    assert len(launch.commands) == 5
+    for _ in range(calls):
+        launch()
+    gate = threading.Event()
+    launcher.workers[0].start(gate.wait)  # this worker is busy until the gate opens
+    for _ in range(calls):
+        launch()
+    gate.set()
+    np.testing.assert_array_equal(a.numpy(), 2 * calls)
+
+    class Failing:
+        def launch(self):
+            raise RuntimeError("chunk failed")
+
+    launch.commands[3] = Failing()
+    with pytest.raises(RuntimeError, match="chunk failed"):
+        launch()
+    launcher.close()

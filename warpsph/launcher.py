@@ -16,7 +16,9 @@ the per-step Python overhead to a few microseconds per launch.
 
 from __future__ import annotations
 
+import itertools
 import os
+import queue
 import threading
 
 import warp as wp
@@ -67,47 +69,63 @@ MIN_PARTICLES_PER_NEIGHBOUR_CHUNK = 128
 
 
 class _Worker:
-    """A thread that runs one callable per hand-off: two locks used as binary semaphores (the
-    cheapest wake-up Python has; an executor's futures and conditions cost ~10 us more per
-    hand-off). It flushes denormals for good (it only runs kernels; see fpenv)."""
+    """A thread that runs the callables put on its queue (a C-level queue: the cheapest
+    wake-up Python has; an executor's futures and conditions cost ~10 us more per hand-off).
+    It flushes denormals for good (it only runs kernels; see fpenv)."""
 
     def __init__(self, name: str):
-        self._go = threading.Lock()
-        self._go.acquire()
-        self._done = threading.Lock()
-        self._done.acquire()
-        self._task = None
-        self._error = None
+        self._queue = queue.SimpleQueue()
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
         self._thread.start()
 
     def _loop(self) -> None:
         fpenv.set_flush_to_zero()
         while True:
-            self._go.acquire()
-            task = self._task
+            task = self._queue.get()
             if task is None:
                 return
-            try:
-                task()
-            except BaseException as e:  # handed to the caller in wait()
-                self._error = e
-            self._done.release()
+            task()
 
     def start(self, task) -> None:
-        self._task = task
-        self._go.release()
-
-    def wait(self) -> None:
-        self._done.acquire()
-        if self._error is not None:
-            error, self._error = self._error, None
-            raise error
+        self._queue.put(task)
 
     def stop(self) -> None:
-        self._task = None
-        self._go.release()
+        self._queue.put(None)
         self._thread.join()
+
+
+class _Claims:
+    """One call's chunks, claimed in order by whichever thread is free: the calling thread
+    never waits for a worker that has not woken yet (on a loaded machine the scheduler can
+    leave it asleep for milliseconds), only for chunks a worker has started. Chunk c is the
+    same launch (and writes the same reduction slot) whichever thread runs it."""
+
+    def __init__(self, commands):
+        self.commands = commands
+        self.next = itertools.count()  # next() is atomic under the GIL
+        self.finished = [threading.Lock() for _ in commands]
+        for lock in self.finished:
+            lock.acquire()
+        self.error = None
+
+    def run(self) -> None:
+        n = len(self.commands)
+        while True:
+            c = next(self.next)
+            if c >= n:
+                return
+            try:
+                self.commands[c].launch()
+            except BaseException as e:  # re-raised by the caller in join()
+                self.error = e
+            finally:
+                self.finished[c].release()
+
+    def join(self) -> None:
+        for lock in self.finished:
+            lock.acquire()
+        if self.error is not None:
+            raise self.error
 
 
 class RecordedLaunch:
@@ -138,15 +156,13 @@ class RecordedLaunch:
             for cmd in self.commands:
                 cmd.launch()
         else:
-            # the calling thread runs the first chunk itself: one hand-off fewer per launch
-            started = self.workers[: len(self.commands) - 1]
-            for worker, cmd in zip(started, self.commands[1:]):
-                worker.start(cmd.launch)
-            try:
-                self.commands[0].launch()
-            finally:
-                for worker in started:
-                    worker.wait()
+            # the calling thread claims chunks too: one hand-off fewer per launch, and no wait
+            # for a worker the scheduler has not woken
+            claims = _Claims(self.commands)
+            for worker in self.workers[: len(self.commands) - 1]:
+                worker.start(claims.run)
+            claims.run()
+            claims.join()
 
 
 class Launcher:
