@@ -58,17 +58,21 @@ def worker(spec: dict) -> dict:
     sim = Simulation(case, **kwargs)
     for _ in range(10):  # warm-up: kernel loads, first grid build
         sim.step()
-    steps, t0 = 0, time.perf_counter()
+    steps, t0, cpu0 = 0, time.perf_counter(), time.process_time()
     while steps < spec["min_steps"] or time.perf_counter() - t0 < spec["min_seconds"]:
         sim.step()
         steps += 1
     elapsed = time.perf_counter() - t0
+    cpu = time.process_time() - cpu0
     try:
         interactions = sim.solver.interactions_per_evaluation()
     except AttributeError:
         interactions = None
     out = {"particles": sim.n_particles, "steps": steps, "seconds": elapsed,
            "particle_steps_per_s": sim.n_particles * steps / elapsed,
+           # per second of CPU time of all threads: on a loaded machine the wall rate follows the
+           # load, the CPU time of a one-thread run much less (the work, not the wait for a core)
+           "cpu_seconds": cpu, "particle_steps_per_cpu_s": sim.n_particles * steps / cpu,
            "interactions_per_eval": interactions,
            "interactions_per_s": None if interactions is None else 2 * interactions * steps / elapsed,
            "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
@@ -157,6 +161,7 @@ def main(argv=None) -> int:
     p.add_argument("--pair-lists", choices=["auto", "full", "half"], default=None,
                    help="this tree's Verlet lists (default: the solver's auto, half on the CPU)")
     p.add_argument("--phase-across", type=int, default=40, help="resolution of the per-phase split")
+    p.add_argument("--one-thread-max-across", type=int, default=80, help="1-thread runs up to this resolution")
     p.add_argument("--peer", choices=["pysph"], help="time PySPH's poiseuille example between two warpsph runs "
                    "(40 across, fp32, unless one --across/--precision is given); see benchmarks/peer_pysph.py")
     p.add_argument("--peer-venv", default=None, help="PySPH's scratch venv (default ~/.cache/warpsph-peers/pysph)")
@@ -188,17 +193,20 @@ def main(argv=None) -> int:
             rows.append((precision, n, r))
             print(f"warpsph {precision} {n:4d} across: {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s, "
                   f"{r['peak_rss_mib']:.0f} MiB", flush=True)
-    one_thread = {n: run_worker(dict(base, across=n, precision="fp32", threads=1)) for n in args.across if n <= 80}
+    one_thread = {n: run_worker(dict(base, across=n, precision="fp32", threads=1)) for n in args.across
+                  if n <= args.one_thread_max_across}
     numpy_rows = {n: numpy_rate(n, 3, args.min_seconds) for n in args.across if n <= args.numpy_max_across}
     for n, r in numpy_rows.items():
         print(f"numpy   fp64 {n:4d} across: {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s", flush=True)
-    baseline, pair_ratios = {}, {}
+    baseline, baseline_one, pair_ratios = {}, {}, {}
     tree = baseline_tree(args.baseline) if args.baseline else None
     try:
         phase_runs = phase_split(args, base, tree)
         if args.baseline:
             for n in args.across:
                 baseline[n] = run_worker(dict(base, across=n, precision="fp32"), pythonpath=tree)
+            baseline_one = {n: run_worker(dict(base, across=n, precision="fp32", threads=1), pythonpath=tree)
+                            for n in args.across if n <= args.one_thread_max_across}
             for n in (n for n in args.across if n <= 80 and args.interleave > 0):
                 spec = dict(base, across=n, precision="fp32")
                 pair_ratios[n] = []
@@ -237,6 +245,22 @@ def main(argv=None) -> int:
                 b = baseline.get(n) if precision == "fp32" else None
                 cells += [f"{b['particle_steps_per_s'] / 1e6:.3f}" if b else "-",
                           f"{rate / b['particle_steps_per_s']:.2f}" if b else "-"]
+            lines.append("| " + " | ".join(str(c) for c in cells) + " |")
+    if one_thread:
+        lines += ["", "One thread, fp32, per second of CPU time (`time.process_time` over the timed steps): "
+                  "the cost of the work, which the load moves far less than the wall-clock rates above"
+                  + (f"; {args.baseline} beside it" if baseline_one else ""), "",
+                  "| across | M particle-steps per CPU-s | cost per particle-step vs " f"{ref_across} across |"
+                  + (f" {args.baseline} M p-steps per CPU-s | ratio to {args.baseline} |" if baseline_one else ""),
+                  "|---|---|---|" + ("---|---|" if baseline_one else "")]
+        ref_one = one_thread.get(ref_across) or next(iter(one_thread.values()))
+        for n, r in one_thread.items():
+            rate = r["particle_steps_per_cpu_s"]
+            cells = [n, f"{rate / 1e6:.3f}", f"{ref_one['particle_steps_per_cpu_s'] / rate:.2f}"]
+            if baseline_one:
+                b = baseline_one.get(n)
+                cells += [f"{b['particle_steps_per_cpu_s'] / 1e6:.3f}", f"{rate / b['particle_steps_per_cpu_s']:.2f}"] if b \
+                    else ["-", "-"]
             lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     if pair_ratios:
         lines += ["", f"Alternating pairs (this tree and {args.baseline} back to back, order alternating), fp32: "
