@@ -63,6 +63,9 @@ def main(argv=None) -> int:
              f"at the start {os.getloadavg()[0]:.1f}.", "",
              "| across | particles | builder order | random order | Morton order of grid cells | random / builder | "
              "Morton / builder |", "|---|---|---|---|---|---|---|"]
+    cpu_lines = ["", "The same runs per second of CPU time (all threads; `time.process_time`), which the load moves "
+                 "less:", "", "| across | builder order | random order | Morton order | random / builder | "
+                 "Morton / builder |", "|---|---|---|---|---|---|"]
     for across in args.across:
         case = warpsph.poiseuille(n_across=across)
         x = case.particles.position[:, :2]
@@ -74,21 +77,26 @@ def main(argv=None) -> int:
             for _ in range(10):
                 sim.step()
         rates = {name: [] for name in sims}
+        cpu_rates = {name: [] for name in sims}
         for _ in range(args.rounds):
             for name, sim in sims.items():
-                steps, t0 = 0, time.perf_counter()
+                steps, t0, cpu0 = 0, time.perf_counter(), time.process_time()
                 while time.perf_counter() - t0 < args.seconds:
                     sim.step()
                     steps += 1
                 rates[name].append(sim.n_particles * steps / (time.perf_counter() - t0))
+                cpu_rates[name].append(sim.n_particles * steps / (time.process_time() - cpu0))
         med = {name: statistics.median(r) for name, r in rates.items()}
+        cpu = {name: statistics.median(r) for name, r in cpu_rates.items()}
         print(across, {k: f"{v / 1e6:.3f}" for k, v in med.items()}, flush=True)
         lines.append(f"| {across} | {sims['builder'].n_particles} | {med['builder'] / 1e6:.3f} | "
                      f"{med['random'] / 1e6:.3f} | {med['morton'] / 1e6:.3f} | {med['random'] / med['builder']:.2f} | "
                      f"{med['morton'] / med['builder']:.2f} |")
+        cpu_lines.append(f"| {across} | {cpu['builder'] / 1e6:.3f} | {cpu['random'] / 1e6:.3f} | {cpu['morton'] / 1e6:.3f} | "
+                         f"{cpu['random'] / cpu['builder']:.2f} | {cpu['morton'] / cpu['builder']:.2f} |")
         for sim in sims.values():
             sim.close()
-    table = "\n".join(lines)
+    table = "\n".join(lines + cpu_lines)
     print(table)
     if not args.no_record:
         append_results("Slot order: builder, random and Morton order (benchmarks/memory_order.py)", table)
