@@ -8,7 +8,8 @@ does not depend on the number of threads; a half-list pass adds into its chunk's
 per-chunk sums (``kernels/structs.py``, ``PairSums``), so its result is bit-stable for a given
 number of threads. On CUDA one chunk covers everything.
 
-:func:`resolve_pair_lists` picks the list layout for a device and scheme.
+:func:`resolve_pair_lists` picks the list layout for a device and scheme; :class:`PhaseTimer` times the
+launches of a step by name (``Solver(profile=True)``).
 
 Launches are recorded once (``wp.launch(..., record_cmd=True)``) and replayed, which keeps
 the per-step Python overhead to a few microseconds per launch.
@@ -20,6 +21,8 @@ import itertools
 import os
 import queue
 import threading
+import time
+from collections import defaultdict
 
 import warp as wp
 
@@ -185,3 +188,20 @@ class Launcher:
         for worker in self.workers:
             worker.stop()
         self.workers = []
+
+
+class PhaseTimer:
+    """Wall time per phase, only when enabled (it synchronises after each phase)."""
+
+    def __init__(self, enabled: bool = False):
+        self.enabled = enabled
+        self.totals = defaultdict(float)
+
+    def __call__(self, name: str, fn, *args):
+        if not self.enabled:
+            return fn(*args)
+        t0 = time.perf_counter()
+        out = fn(*args)
+        wp.synchronize()
+        self.totals[name] += time.perf_counter() - t0
+        return out

@@ -16,8 +16,6 @@ CUDA graphs on the first step.
 from __future__ import annotations
 
 import math
-import time as _time
-from collections import defaultdict
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -27,7 +25,7 @@ import warp as wp
 from . import fpenv
 from .errors import CapacityError, ParameterError
 from .kernels import common, density, integrate, neighbour_list
-from .launcher import Launcher, resolve_pair_lists
+from .launcher import Launcher, PhaseTimer, resolve_pair_lists
 from .neighbours import NeighbourGrid
 from .params import ResolvedParams
 from .state import Model, State, particle_struct
@@ -47,23 +45,6 @@ def list_capacity(query_over_dx: float, dim: int) -> int:
     """Entries per Verlet list: ``LIST_HEADROOM[dim]`` times the lattice points within the query radius, + 16."""
     lattice = math.pi * query_over_dx**2 if dim == 2 else 4.0 / 3.0 * math.pi * query_over_dx**3
     return int(math.ceil(LIST_HEADROOM[dim] * lattice)) + 16
-
-
-class PhaseTimer:
-    """Wall time per phase, only when enabled (it synchronises after each phase)."""
-
-    def __init__(self, enabled: bool = False):
-        self.enabled = enabled
-        self.totals = defaultdict(float)
-
-    def __call__(self, name: str, fn, *args):
-        if not self.enabled:
-            return fn(*args)
-        t0 = _time.perf_counter()
-        out = fn(*args)
-        wp.synchronize()
-        self.totals[name] += _time.perf_counter() - t0
-        return out
 
 
 @dataclass
