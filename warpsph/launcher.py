@@ -3,8 +3,13 @@
 Warp runs a CPU launch on one thread and releases the GIL while it runs, so launching
 ``threads`` chunks of the particle range concurrently uses that many cores. Every kernel
 takes ``offset`` (its first particle) and, where it reduces, ``chunk`` (its slot in the
-reduction array), so chunks never write the same element and the result does not depend on
-the number of threads. On CUDA one chunk covers everything.
+reduction array), so chunks never write the same element. On full Verlet lists the result
+does not depend on the number of threads; a half-list pass adds into its chunk's row of the
+per-chunk sums (``kernels/structs.py``, ``PairSums``), so its result is bit-stable for a given
+number of threads. On CUDA one chunk covers everything.
+
+:func:`resolve_pair_lists` picks the list layout for a device and scheme; :class:`PhaseTimer` times the
+launches of a step by name (``Solver(profile=True)``).
 
 Launches are recorded once (``wp.launch(..., record_cmd=True)``) and replayed, which keeps
 the per-step Python overhead to a few microseconds per launch.
@@ -12,12 +17,18 @@ the per-step Python overhead to a few microseconds per launch.
 
 from __future__ import annotations
 
+import itertools
 import os
-from concurrent.futures import ThreadPoolExecutor
+import queue
+import threading
+import time
+from collections import defaultdict
 
 import warp as wp
 
 from . import fpenv
+from .errors import ParameterError
+from .kernels import common
 
 
 def default_threads(device: str) -> int:
@@ -29,23 +40,111 @@ def default_threads(device: str) -> int:
     return max(1, min(os.cpu_count() or 1, 8))
 
 
-#: below this many particles per chunk, handing a chunk to another thread (tens of microseconds
-#: of wake-up and locking per launch) costs more than it saves: measured on 2 cores, two chunks
-#: ran 560 particles at 0.84x of one, 1920 at 1.2-1.35x, 7040 at 1.4-1.6x
-MIN_PARTICLES_PER_CHUNK = 768
+def resolve_pair_lists(choice: str | None, scheme, device: str) -> str:
+    """"full" or "half" (``common.PAIR_LISTS``) from ``choice``: "half", "full", or "auto" /
+    None (the environment's ``WARPSPH_PAIR_LISTS``, else auto): half lists on the CPU where the
+    scheme has a half-list pass, full lists on CUDA, where a pair pass would need atomics."""
+    if choice is None:
+        choice = os.environ.get("WARPSPH_PAIR_LISTS") or "auto"
+    if choice not in ("auto", *common.PAIR_LISTS):
+        raise ParameterError(f"pair_lists must be one of auto, {', '.join(common.PAIR_LISTS)}; got {choice!r}")
+    on_cpu = not wp.get_device(device).is_cuda
+    if choice == "auto":
+        return "half" if on_cpu and scheme.supports_half_lists() else "full"
+    if choice == "half" and not on_cpu:
+        # a pair pass adds j's terms with plain loads and stores, which rows of one chunk can
+        # do in turn on a CPU thread; a CUDA launch runs its rows concurrently and would lose updates
+        raise ParameterError(f"pair_lists = 'half' runs on the CPU only, not on {device!r}; use 'full' or 'auto'")
+    if choice == "half" and not scheme.supports_half_lists():
+        raise ParameterError(f"pair_lists = 'half': scheme {scheme.label()!r} (viscosity_model "
+                             f"{scheme.viscosity_model!r}) has no half-list pass; use 'full' or 'auto'")
+    return choice
+
+
+#: Below this many particles per chunk, handing a chunk to another thread costs more than it
+#: saves. A hand-off (wake a worker, join it) costs ~15-25 us on 2 loaded cores
+#: (benchmarks/launch_overhead.py), so a streaming pass (the integrator stages, ~10-20 ns per
+#: particle) only gains from a second core at several thousand particles, while a pass over
+#: neighbours (~0.3-1 us per particle) gains from about a hundred.
+MIN_PARTICLES_PER_CHUNK = 4096
+#: the same for passes over each particle's neighbours (``Launcher.record(..., neighbours=True)``)
+MIN_PARTICLES_PER_NEIGHBOUR_CHUNK = 128
+
+
+class _Worker:
+    """A thread that runs the callables put on its queue (a C-level queue: the cheapest
+    wake-up Python has; an executor's futures and conditions cost ~10 us more per hand-off).
+    It flushes denormals for good (it only runs kernels; see fpenv)."""
+
+    def __init__(self, name: str):
+        self._queue = queue.SimpleQueue()
+        self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
+        self._thread.start()
+
+    def _loop(self) -> None:
+        fpenv.set_flush_to_zero()
+        while True:
+            task = self._queue.get()
+            if task is None:
+                return
+            task()
+
+    def start(self, task) -> None:
+        self._queue.put(task)
+
+    def stop(self) -> None:
+        self._queue.put(None)
+        self._thread.join()
+
+
+class _Claims:
+    """One call's chunks, claimed in order by whichever thread is free: the calling thread
+    never waits for a worker that has not woken yet (on a loaded machine the scheduler can
+    leave it asleep for milliseconds), only for chunks a worker has started. Chunk c is the
+    same launch (and writes the same reduction slot) whichever thread runs it."""
+
+    def __init__(self, commands):
+        self.commands = commands
+        self.next = itertools.count()  # next() is atomic under the GIL
+        self.finished = [threading.Lock() for _ in commands]
+        for lock in self.finished:
+            lock.acquire()
+        self.error = None
+
+    def run(self) -> None:
+        n = len(self.commands)
+        while True:
+            c = next(self.next)
+            if c >= n:
+                return
+            try:
+                self.commands[c].launch()
+            except BaseException as e:  # re-raised by the caller in join()
+                self.error = e
+            finally:
+                self.finished[c].release()
+
+    def join(self) -> None:
+        for lock in self.finished:
+            lock.acquire()
+        if self.error is not None:
+            raise self.error
 
 
 class RecordedLaunch:
     """One kernel over [0, n) split into chunks; ``args(offset, chunk)`` gives each chunk's inputs.
 
-    Chunk c always writes reduction slot c; fewer chunks than threads are used when n is small."""
+    Chunk c always writes reduction slot c; fewer chunks than threads are used when n is small
+    (fewer than ``min_per_chunk`` particles a chunk)."""
 
-    def __init__(self, kernel, n: int, n_chunks: int, args, device: str, pool):
+    def __init__(self, kernel, n: int, n_chunks: int, args, device: str, workers,
+                 min_per_chunk: int | None = None):
         self.kernel = kernel
         #: the kernel's name (for the phase timer)
         self.name = kernel.func.__name__
-        self.pool = pool
-        n_chunks = max(1, min(n_chunks, n // MIN_PARTICLES_PER_CHUNK))
+        self.workers = workers
+        least = MIN_PARTICLES_PER_CHUNK if min_per_chunk is None else min_per_chunk
+        n_chunks = max(1, min(n_chunks, n // max(1, least)))
         bounds = [n * c // n_chunks for c in range(n_chunks + 1)]
         self.commands = []
         for c in range(n_chunks):
@@ -56,34 +155,53 @@ class RecordedLaunch:
                 )
 
     def __call__(self) -> None:
-        if self.pool is None or len(self.commands) == 1:
+        if not self.workers or len(self.commands) == 1:
             for cmd in self.commands:
                 cmd.launch()
         else:
-            # the calling thread runs the first chunk itself: one hand-off fewer per launch
-            pending = [self.pool.submit(cmd.launch) for cmd in self.commands[1:]]
-            self.commands[0].launch()
-            for f in pending:
-                f.result()
+            # the calling thread claims chunks too: one hand-off fewer per launch, and no wait
+            # for a worker the scheduler has not woken
+            claims = _Claims(self.commands)
+            for worker in self.workers[: len(self.commands) - 1]:
+                worker.start(claims.run)
+            claims.run()
+            claims.join()
 
 
 class Launcher:
     def __init__(self, device: str, threads: int | None = None):
         self.device = device
         self.threads = default_threads(device) if threads is None else max(1, int(threads))
-        # worker threads only run kernels: flush denormals there for good (see fpenv)
-        self.pool = (ThreadPoolExecutor(self.threads - 1, thread_name_prefix="warpsph",
-                                        initializer=fpenv.set_flush_to_zero)
-                     if self.threads > 1 else None)
+        self.workers = [_Worker(f"warpsph-{k}") for k in range(self.threads - 1)]
 
     @property
     def n_chunks(self) -> int:
         return self.threads
 
-    def record(self, kernel, n: int, args) -> RecordedLaunch:
-        return RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.pool)
+    def record(self, kernel, n: int, args, neighbours: bool = False) -> RecordedLaunch:
+        """``kernel`` over n particles in chunks; ``neighbours``: a pass over each particle's
+        neighbours, worth splitting at fewer particles (``MIN_PARTICLES_PER_NEIGHBOUR_CHUNK``)."""
+        least = MIN_PARTICLES_PER_NEIGHBOUR_CHUNK if neighbours else MIN_PARTICLES_PER_CHUNK
+        return RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.workers, least)
 
     def close(self) -> None:
-        if self.pool is not None:
-            self.pool.shutdown(wait=True)
-            self.pool = None
+        for worker in self.workers:
+            worker.stop()
+        self.workers = []
+
+
+class PhaseTimer:
+    """Wall time per phase, only when enabled (it synchronises after each phase)."""
+
+    def __init__(self, enabled: bool = False):
+        self.enabled = enabled
+        self.totals = defaultdict(float)
+
+    def __call__(self, name: str, fn, *args):
+        if not self.enabled:
+            return fn(*args)
+        t0 = time.perf_counter()
+        out = fn(*args)
+        wp.synchronize()
+        self.totals[name] += time.perf_counter() - t0
+        return out
