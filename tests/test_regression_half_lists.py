@@ -22,6 +22,7 @@ the 6631c27 order's, well inside the spread of two roundoff sequences and far be
 changed or missing term gives (a term of 1e-3 of the rate moves v by ~1e-3).
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -46,9 +47,17 @@ def _distance(got, ref, active, name):
     return float(np.abs(got[name][active].astype(np.float64) - r).max()) / scale
 
 
+def _open_as_at_6631c27(precision):
+    """The open case as the arrays were saved: without the open boundaries' volume correction
+    (kernels/open_volume.py, after 6631c27), as in tests/test_regression.py."""
+    case = poiseuille_open(n_across=10, precision=precision)
+    case.open_boundaries = dataclasses.replace(case.open_boundaries, volume_correction=False)
+    return case
+
+
 @pytest.mark.parametrize("prefix, make", [
     ("poiseuille", lambda precision: warpsph.poiseuille(n_across=20, precision=precision)),
-    ("open", lambda precision: poiseuille_open(n_across=10, precision=precision)),
+    ("open", lambda precision: _open_as_at_6631c27(precision)),
 ])
 def test_half_lists_as_close_to_float64_as_6631c27(prefix, make):
     saved = np.load(DATA)
