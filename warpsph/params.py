@@ -112,8 +112,8 @@ class NumericsParams:
     """Discretisation and scheme.
 
     dx: initial particle spacing [m]; h_factor: h = h_factor dx (1.1 in the paper).
-    scheme: a name in ``warpsph.schemes.names()`` ("default", "paper"): the passes and
-        integrator stages, and the defaults of the three options below.
+    scheme: a name in ``warpsph.schemes.names()`` ("default", "paper", "delta_plus", "tvf"):
+        the passes and integrator stages, and the defaults of the options said to be the scheme's.
     kernel: "gaussian" (eq. 11), "cubic_spline" or "wendland_c2"; None: ``DEFAULT_KERNEL[dim]``
         (the Gaussian in 2D; the 3D choice is measured in benchmarks/results.md, "3D kernels").
     viscosity_model: "morris" or "strain" (the paper's eqs. 9-10); None: the scheme's.
@@ -132,7 +132,8 @@ class NumericsParams:
         as a ~0.7% too fast steady Poiseuille profile at any resolution (benchmarks/results.md);
         None: ``DEFAULT_MORRIS_REGULARISATION[dim]`` (0.01 in 2D, 0.001 in 3D).
     density_diffusion: delta of Molteni & Colagrossi (2009)'s density diffusion, a term
-        delta h c0 lap(rho) in the continuity equation between fluid particles; 0 switches it off.
+        delta h c0 lap(rho) in the continuity equation between fluid particles; 0 switches it
+        off; None: the scheme's (delta_plus 0.1, the others 0).
     shifting_coefficient: A of the particle shift -A h |v| dt grad C after each step (Lind et
         al. 2012; Skillen et al. 2013's velocity scaling); 0 switches it off; None: the
         scheme's (default 5, paper 0; docs/physics.md).
@@ -159,7 +160,7 @@ class NumericsParams:
     repulsion_cutoff: float | None = None
     neighbour_skin: float | None = None
     morris_regularisation: float | None = None
-    density_diffusion: float = 0.0
+    density_diffusion: float | None = None
     shifting_coefficient: float | None = None
     shift_max_fraction: float = 0.1
     density_reinit_every: int = 0
@@ -319,6 +320,7 @@ class ResolvedParams:
         p.shift_max = self.numerics.shift_max_fraction * self.numerics.dx
         p.periodic_lo = wp_vec3(scalar, [0.0 if a is None else a[0] for a in self.periodic])
         p.period = wp_vec3(scalar, [0.0 if a is None else a[1] for a in self.periodic])
+        self.numerics.make_scheme().fill_params(p, self)
         return p
 
     def as_dict(self) -> dict:

@@ -133,11 +133,14 @@ class Solver:
         lists.entries = wp.zeros((n, self.max_neighbours), dtype=wp.int32, device=device)
         lists.counts, lists.count_max, lists.x_at_build = zeros(n, wp.int32), zeros(nc, wp.int32), zeros(n, vec3)
         control = k.StepControl()
-        control.dt = zeros(1, scalar)
+        # [dt | the max |v| read back with it], set from the host in one copy per step
+        self._step_values = zeros(2, scalar)
+        control.dt = self._step_values[0:1]
+        control.flow_speed = self._step_values[1:2]
         control.displacement_max = self.reductions[nc : 2 * nc]
         control.speed_max = self.reductions[2 * nc : 3 * nc]
         self._motion = self.reductions[nc : 3 * nc]  # both of the corrector's maxima, zeroed in one call
-        self._dt_host = wp.zeros(1, dtype=scalar, device="cpu", pinned=wp.get_device(device).is_cuda)
+        self._step_values_host = wp.zeros(2, dtype=scalar, device="cpu", pinned=wp.get_device(device).is_cuda)
         self.context = SolverContext(
             config=self.config, resolved=params, model=model, state=state, device=device, launcher=self.launcher,
             capacity=n, params=params.to_warp(), particles=particle_struct(model, state), neighbours=lists,
@@ -304,8 +307,9 @@ class Solver:
         dt = self.params.time_step(self.accel_max)
         if dt_max is not None:
             dt = min(dt, dt_max)
-        self._dt_host.numpy()[0] = dt
-        wp.copy(self.context.control.dt, self._dt_host)
+        values = self._step_values_host.numpy()
+        values[0], values[1] = dt, self.speed_max
+        wp.copy(self._step_values, self._step_values_host)
         if graphs is not None:
             wp.capture_launch(graphs[1])
         else:

@@ -4,7 +4,8 @@ Per step n -> n+1 (see docs/physics.md):
   predictor  x* = x + dt/2 v,  v* = v + dt/2 a,  rho* = rho + dt/2 drho/dt   (saving x, v, rho)
   corrector  v' = v0 + dt/2 a*, rho' = rho0 + dt/2 drho*/dt, x' = x0 + dt/2 v'
              then v = 2v' - v0, rho = 2rho' - rho0, x = 2x' - x0,
-             and, with shifting on, fluid x += -A h |v| dt grad C (``kernels/shifting.py``).
+             and, with shifting on, fluid x += -A h |v| dt grad C (``kernels/shifting.py``;
+             |v| the fluid's max speed T.flow_speed where P.shift_flow_speed, ``kernels/delta_plus.py``).
 Fluid integrates x, v and rho; entry and exit particles move with their (externally set)
 velocity and integrate rho; walls integrate rho only. dt is read from a one-element device
 array (``StepControl.dt[0]``) so that the host can change it without re-recording launches and a
@@ -64,7 +65,10 @@ def build(config: common.KernelConfig):
             S.v[i] = two * v_half - S.v_saved[i]
             x_new = S.x_saved[i] + dt * v_half
             if P.shifting_coefficient > scalar(0.0):
-                x_new = x_new + shift_displacement(R.concentration_gradient[i], wp.length(S.v[i]), dt,
+                speed = wp.length(S.v[i])
+                if P.shift_flow_speed != 0:  # Sun et al. (2017): the flow's speed, not the particle's
+                    speed = T.flow_speed[0]
+                x_new = x_new + shift_displacement(R.concentration_gradient[i], speed, dt,
                                                    P.shifting_coefficient, scalar(1.0) / P.inv_h, P.shift_max)
             S.x[i] = x_new
         elif ki != WALL:

@@ -1,26 +1,48 @@
 """The default scheme's rate pass: one loop for continuity (eq. 8, every particle) and, for
 fluid, the momentum equation (eq. 9) with Morris et al. (1997)'s viscous term, the body force,
 the repulsive wall force (eq. 12) and the particle-concentration gradient of the shifting
-(both only need the state's velocities and pressures, so they share the loop)."""
+(both only need the state's velocities and pressures, so they share the loop).
+
+The shifting gradient's pair term is a parameter of the build: Lind et al.'s grad C for the
+default scheme, Sun et al.'s weighted one for delta+ (``kernels/delta_plus.py``), which also
+ramps it down next to the open boundaries' layers (``port_ramp``)."""
 
 
 import functools
 
 import warp as wp
 
-from ..kinds import FLUID, INACTIVE, WALL
+from ..kinds import ENTRY, EXIT, FLUID, INACTIVE, WALL
 from . import common, continuity, momentum, shifting, viscosity, walls
 
 
 @functools.lru_cache(maxsize=None)
-def build(config: common.KernelConfig):
+def lind_term(config: common.KernelConfig):
+    """``term(P, nb, m_j, grad) -> vec3``: Lind et al.'s m_j grad_i W_ij (``shifting.py``)."""
+    k = common.build(config)
+    concentration_gradient_pair = shifting.build(k.scalar)
+
+    @wp.func
+    def term(P: k.Params, nb: k.Pair, m_j: k.scalar, grad: k.vec3):
+        return concentration_gradient_pair(m_j, grad)
+
+    return term
+
+
+@functools.lru_cache(maxsize=None)
+def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False):
+    """The rate kernel; ``shift_term(P, nb, m_j, grad) -> vec3`` is one pair's part of rho0 times
+    the shifting gradient (None: :func:`lind_term`); with ``port_ramp`` the gradient of a fluid
+    particle is scaled by min(1, r / support), r its distance to the nearest entry or exit
+    particle, so that it vanishes at the layers and is whole one support away from them."""
     k = common.build(config)
     scalar, vec3 = k.scalar, k.vec3
     DensityCentre, density_centre, add_density_terms = continuity.build_terms(config)
     pressure_pair = momentum.build(scalar)
     morris_pair = viscosity.build(scalar, config.dim).morris_pair
     repulsion_pair = walls.build(scalar)
-    concentration_gradient_pair = shifting.build(scalar)
+    shift_pair = lind_term(config) if shift_term is None else shift_term
+    one = scalar(1.0)
 
     @wp.struct
     class Centre:
@@ -36,6 +58,7 @@ def build(config: common.KernelConfig):
         accel: vec3
         grad_c: vec3
         count: int
+        port_closeness: scalar  # max over entry/exit neighbours of 1 - r / support (port_ramp)
 
     @wp.func
     def pair(P: k.Params, S: k.Particles, N: k.Neighbours, c: Centre, nb: k.Pair, acc: Sums):
@@ -46,7 +69,10 @@ def build(config: common.KernelConfig):
             j = nb.j
             m_j = S.mass[j]
             rho_j = P.rho0 + S.drho[j]
-            acc.grad_c = acc.grad_c + concentration_gradient_pair(m_j, grad)
+            acc.grad_c = acc.grad_c + shift_pair(P, nb, m_j, grad)
+            if wp.static(port_ramp):
+                if nb.kind == ENTRY or nb.kind == EXIT:
+                    acc.port_closeness = wp.max(acc.port_closeness, one - wp.sqrt(nb.r2) / P.support)
             acc.accel = acc.accel + pressure_pair(m_j, c.p, c.rho, S.pressure[j], rho_j, grad)
             acc.accel = acc.accel + morris_pair(m_j, P.mu, P.mu, c.rho, rho_j, nb.x_ij, nb.r2, P.eta2, grad,
                                                 c.v - S.v[j])
@@ -78,7 +104,10 @@ def build(config: common.KernelConfig):
         if ki == FLUID:
             a = acc.accel + P.body_force
             R.accel[i] = a
-            R.concentration_gradient[i] = acc.grad_c / P.rho0
+            if wp.static(port_ramp):
+                R.concentration_gradient[i] = ((one - acc.port_closeness) / P.rho0) * acc.grad_c
+            else:
+                R.concentration_gradient[i] = acc.grad_c / P.rho0
             wp.atomic_max(accel_max, chunk, wp.length(a))
         else:
             R.accel[i] = vec3()

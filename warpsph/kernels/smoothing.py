@@ -118,4 +118,50 @@ def build(name: str, scalar):
             r = wp.sqrt(r2)
             return dwdr(r, inv_h, norm) / r
 
-    return SimpleNamespace(value=value, dwdr=dwdr, grad_factor=grad_factor, name=name)
+    if name == "gaussian":
+
+        @wp.func
+        def value_and_grad_factor(r2: scalar, inv_h: scalar, norm: scalar):
+            """(W, (1/r) dW/dr) from r^2 with the Gaussian's one exp."""
+            q2 = r2 * inv_h * inv_h
+            if q2 >= q2_max:
+                return scalar(0.0), scalar(0.0)
+            w = norm * wp.exp(-q2)
+            return w, -two * inv_h * inv_h * w
+
+    else:
+
+        @wp.func
+        def value_and_grad_factor(r2: scalar, inv_h: scalar, norm: scalar):
+            """(W, (1/r) dW/dr) from r^2 (r > 0)."""
+            r = wp.sqrt(r2)
+            return value(r, inv_h, norm), dwdr(r, inv_h, norm) / r
+
+    return SimpleNamespace(value=value, dwdr=dwdr, grad_factor=grad_factor, value_and_grad_factor=value_and_grad_factor,
+                           name=name)
+
+
+def value_numpy(name: str, dim: int, h: float, r):
+    """W(r, h) on the host (numpy; the formulas of :func:`build`'s ``value``)."""
+    import numpy as np
+
+    q = np.asarray(r, dtype=np.float64) / h
+    a = normalisation(name, dim, h)
+    if name == "gaussian":
+        return np.where(q < 3.0, a * np.exp(-q * q), 0.0)
+    if name == "cubic_spline":
+        return a * np.where(q < 1.0, 1.0 - 1.5 * q * q + 0.75 * q**3, np.where(q < 2.0, 0.25 * (2.0 - q) ** 3, 0.0))
+    return np.where(q < 2.0, a * (1.0 - 0.5 * q) ** 4 * (2.0 * q + 1.0), 0.0)
+
+
+def lattice_sum(name: str, dim: int, h: float, dx: float) -> float:
+    """sum_j W(|x_j|) dx^dim over a square (cubic) lattice of spacing dx, the origin included: what
+    the SPH density sum gives, in units of rho0, on the initial lattice (0.99998 for the Gaussian
+    truncated at 3h with h = 1.1 dx)."""
+    import numpy as np
+
+    n = int(math.ceil(SUPPORT_FACTOR[name] * h / dx)) + 1
+    k = np.arange(-n, n + 1) * dx
+    grids = np.meshgrid(*([k] * dim), indexing="ij")
+    r = np.sqrt(sum(g * g for g in grids))
+    return float(value_numpy(name, dim, h, r).sum() * dx**dim)

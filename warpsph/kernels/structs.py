@@ -7,9 +7,9 @@
 * ``Neighbours`` (``N``): the hash grid, the Verlet lists built from it and the positions
   they were built from.
 * ``Rates`` (``R``): what one rate evaluation writes and the integrator reads.
-* ``StepControl`` (``T``): the step's dt (a one-element device array, so that a recorded
-  launch or a CUDA graph reads the current value) and the per-chunk maxima the corrector
-  reduces into (displacement since the grid build, |v|).
+* ``StepControl`` (``T``): the step's dt and the fluid's speed read back with it (one-element
+  device arrays, so that a recorded launch or a CUDA graph reads the current value) and the
+  per-chunk maxima the corrector reduces into (displacement since the grid build, |v|).
 
 Each is built per scalar type (float32 / float64), so the arithmetic in the kernels never
 mixes precisions, and filled on the host (``warpsph.state``, ``warpsph.solver``).
@@ -47,6 +47,13 @@ def param_struct(scalar):
         eta2: scalar  # eta^2 = morris_regularisation h^2 (0.01 h^2), Morris's regularisation of 1/r^2 [m^2]
         periodic_lo: vec3  # lower corner of the periodic box [m] (read along the periodic axes only)
         period: vec3  # periodic length along each axis [m]; 0 along an axis that is not periodic
+        # the options of the schemes in warpsph/schemes (Scheme.fill_params); 0 where a scheme has none
+        shift_kernel_ratio: scalar  # R of Sun et al. (2017)'s shift weight 1 + R (W_ij / W(dx))^4; 0: none [-]
+        inv_w_dx: scalar  # 1 / W(dx) [m^dim]
+        shift_flow_speed: int  # 1: the shift scales with the fluid's max |v| (StepControl.flow_speed); 0: |v_i|
+        background_pressure: scalar  # p_b of the transport velocity (Adami, Hu & Adams 2013); 0: none [Pa]
+        transport_stress: scalar  # coefficient of the A = rho v (x) (v~ - v) term of the transport velocity [-]
+        summation_scale: scalar  # 1 / (sum_j W_ij dx^dim on the initial lattice): summation density's rho0 [-]
 
     return SPHParams
 
@@ -111,5 +118,6 @@ def control_struct(scalar):
         dt: wp.array(dtype=scalar)  # (1,): this step's dt [s]
         displacement_max: wp.array(dtype=scalar)  # per chunk: max |x - x_at_build| [m]
         speed_max: wp.array(dtype=scalar)  # per chunk: max |v| [m/s]
+        flow_speed: wp.array(dtype=scalar)  # (1,): the max |v| read back at this step [m/s] (Sun's shift)
 
     return StepControl

@@ -10,6 +10,7 @@ from __future__ import annotations
 from ..errors import ParameterError
 from .base import VISCOUS_TERMS, WALL_MODELS, Scheme, StepPlan
 from .default import DefaultScheme
+from .delta_plus import DeltaPlusScheme
 from .paper import PaperScheme
 
 _SCHEMES: dict[str, type[Scheme]] = {}
@@ -53,6 +54,7 @@ def wall_velocity_models() -> tuple[str, ...]:
 
 register(DefaultScheme)
 register(PaperScheme)
+register(DeltaPlusScheme)
 
-__all__ = ["Scheme", "StepPlan", "DefaultScheme", "PaperScheme", "register", "unregister", "names", "get",
+__all__ = ["Scheme", "StepPlan", "DefaultScheme", "PaperScheme", "DeltaPlusScheme", "register", "unregister", "names", "get",
            "viscosity_models", "wall_velocity_models"]

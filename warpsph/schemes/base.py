@@ -63,10 +63,12 @@ class Scheme:
     #: one line for listings
     description: ClassVar[str] = ""
     #: the options NumericsParams fills from the scheme (its overrides win)
-    OPTIONS: ClassVar[tuple[str, ...]] = ("viscosity_model", "wall_velocity", "shifting_coefficient")
+    OPTIONS: ClassVar[tuple[str, ...]] = ("viscosity_model", "wall_velocity", "shifting_coefficient",
+                                          "density_diffusion")
     viscosity_model: str = "morris"
     wall_velocity: str = "extrapolated"
     shifting_coefficient: float = 0.0
+    density_diffusion: float = 0.0
 
     def __init__(self, numerics=None):
         """The scheme with the effective options of ``numerics`` (a NumericsParams; None: the
@@ -78,6 +80,11 @@ class Scheme:
     @classmethod
     def option_defaults(cls) -> dict:
         return {option: getattr(cls, option) for option in cls.OPTIONS}
+
+    def fill_params(self, params, resolved) -> None:
+        """Set the fields of the kernels' parameter struct that only this scheme uses
+        (``kernels/structs.py``, after the scheme options; zero unless a scheme sets them);
+        ``resolved``: the ResolvedParams filling it."""
 
     # -- assembling the passes --------------------------------------------------------------
     def wall_passes(self, ctx) -> list:

@@ -1,0 +1,78 @@
+"""delta+-SPH (Sun, Colagrossi, Marrone & Zhang 2017, CMAME 315:25): its shifting pair term and
+the rate pass that sums it.
+
+delta+-SPH is delta-SPH (a density diffusion in the continuity equation; here Molteni &
+Colagrossi 2009's form, ``continuity.density_diffusion_pair``) with a particle shift after
+every step,
+
+    delta_x_i = -A h U dt sum_j [1 + R (W_ij / W(dx))^4] V_j grad_i W_ij,
+
+R = 0.2 (Monaghan 2000's anti-clumping ratio, Sun et al.'s n = 4: the shift grows where two
+particles come closer than dx, which plain grad C hardly sees). U is the flow's speed, here the
+fluid's present max |v| (``StepControl.flow_speed``, TrixiParticles' ``v_max_factor = 1``),
+not the particle's own |v_i| as in Lind/Skillen's shift (``shifting.py``): the slow rows next
+to a wall, where the shear is largest and the disorder starts, are shifted as much as the
+core. Sun et al. write A h U dt as CFL Ma (2h)^2, i.e. A = 4. The shift itself is the
+corrector's (``integrate.py``, with ``P.shift_flow_speed``).
+
+The rate pass is ``rates_morris``'s with this pair term in place of Lind's, and with the
+shift ramped to zero next to the open boundaries' entry and exit layers (a truncated support
+there has a grad C that points out of the domain, and a shift along it would carry fluid out
+through the port).
+"""
+
+
+import functools
+
+import warp as wp
+
+from . import common, rates_morris, smoothing
+
+#: R of Sun et al. (2017)'s shift weight 1 + R (W_ij / W(dx))^4 (their n = 4)
+KERNEL_RATIO = 0.2
+
+
+@functools.lru_cache(maxsize=None)
+def build_pair(scalar):
+    vec3 = wp.types.vector(3, scalar)
+    one = scalar(1.0)
+
+    @wp.func
+    def sun_concentration_pair(mass_j: scalar, w: scalar, inv_w_dx: scalar, kernel_ratio: scalar, grad_w: vec3):
+        """[1 + R (W_ij / W(dx))^4] m_j grad_i W_ij [kg/m^3 / m]: one pair's part of rho0 times Sun
+        et al.'s shifting gradient (the caller divides the sum by rho0, as for grad C)."""
+        s = w * inv_w_dx
+        s2 = s * s
+        return (one + kernel_ratio * s2 * s2) * (mass_j * grad_w)
+
+    return sun_concentration_pair
+
+
+@functools.lru_cache(maxsize=None)
+def sun_term(config: common.KernelConfig):
+    """``term(P, nb, m_j, grad) -> vec3`` for ``rates_morris.build``: the pair above with W_ij."""
+    k = common.build(config)
+    sun_concentration_pair = build_pair(k.scalar)
+
+    @wp.func
+    def term(P: k.Params, nb: k.Pair, m_j: k.scalar, grad: k.vec3):
+        return sun_concentration_pair(m_j, k.W(wp.sqrt(nb.r2), P), P.inv_w_dx, P.shift_kernel_ratio, grad)
+
+    return term
+
+
+def build(config: common.KernelConfig):
+    """The delta+ rate kernel (continuity with density diffusion, momentum, Sun's gradient)."""
+    return rates_morris.build(config, sun_term(config), True)
+
+
+def inverse_w_at_dx(kernel: str, dim: int, h: float, dx: float) -> float:
+    """1 / W(dx, h) [m^dim] (``Params.inv_w_dx``)."""
+    return 1.0 / float(smoothing.value_numpy(kernel, dim, h, dx))
+
+
+def record(ctx, accel_max):
+    """The recorded (chunked) launch; ``accel_max``: the per-chunk slots of this evaluation's max |a|."""
+    return ctx.launcher.record(
+        build(ctx.config), ctx.capacity,
+        lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, accel_max, offset, chunk])

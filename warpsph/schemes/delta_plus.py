@@ -1,0 +1,34 @@
+"""delta+-SPH (Sun et al. 2017): the default scheme with Molteni & Colagrossi's density diffusion
+(delta = 0.1) and Sun et al.'s particle shift (A = 4, at the fluid's present max speed) in place
+of Lind/Skillen's (``kernels/delta_plus.py``); the shift ramps to zero within one support of
+open-boundary layers. Ordered and within 0.5 % of the start-up series to cell Re 30 at 20
+across, where the default disorders from cell Re 20 (benchmarks/reynolds.py, docs/physics.md)."""
+
+from ..errors import ParameterError
+from ..kernels import delta_plus
+from .base import Scheme
+
+
+class DeltaPlusScheme(Scheme):
+    name = "delta_plus"
+    description = ("Morris viscosity, extrapolated dummy velocities, density diffusion 0.1, Sun et al. (2017) "
+                   "shifting A = 4 at the fluid's max speed")
+    viscosity_model = "morris"
+    wall_velocity = "extrapolated"
+    shifting_coefficient = 4.0
+    density_diffusion = 0.1
+
+    def __init__(self, numerics=None):
+        super().__init__(numerics)
+        if self.viscosity_model != "morris":
+            raise ParameterError(f"numerics.viscosity_model: the delta_plus scheme's shift is part of the Morris "
+                                 f"rate pass; choose 'morris', got {self.viscosity_model!r}")
+
+    def fill_params(self, params, resolved) -> None:
+        n = resolved.numerics
+        params.shift_kernel_ratio = delta_plus.KERNEL_RATIO
+        params.inv_w_dx = delta_plus.inverse_w_at_dx(n.kernel, n.dim, resolved.smoothing_length, n.dx)
+        params.shift_flow_speed = 1
+
+    def rate_passes(self, ctx, accel_max) -> list:
+        return [delta_plus.record(ctx, accel_max)]
