@@ -24,7 +24,8 @@ class Setup:
 
     def __init__(self, viscosity_model="morris", wall_velocity="extrapolated", precision="fp64", seed=0,
                  repulsion_strength=0.0, body_force=0.0, threads=1, capacity=None, jitter=0.1,
-                 plate_velocity=0.0, kernel="gaussian", density_diffusion=0.0, shifting=0.0, density_reinit_every=0):
+                 plate_velocity=0.0, kernel="gaussian", density_diffusion=0.0, shifting=0.0, density_reinit_every=0,
+                 scheme="default"):
         ch = RS.channel(N_ACROSS, N_ALONG, GAP, kernel=kernel, n_layers=4 if kernel == "gaussian" else None)
         self.ch, self.dx, self.h = ch, ch.dx, ch.h
         rng = np.random.default_rng(seed)
@@ -40,7 +41,7 @@ class Setup:
         particles = builder.ParticleArrays(position=x, kind=ch.kind, volume=ch.dx**2, velocity=v,
                                            wall_velocity=v_wall)
         fluid = FluidParams(density=RHO0, viscosity=MU)
-        numerics = NumericsParams(dx=ch.dx, kernel=kernel, viscosity_model=viscosity_model,
+        numerics = NumericsParams(dx=ch.dx, scheme=scheme, kernel=kernel, viscosity_model=viscosity_model,
                                   wall_velocity=wall_velocity, precision=precision,
                                   repulsion_strength=repulsion_strength, density_diffusion=density_diffusion,
                                   shifting_coefficient=shifting, density_reinit_every=density_reinit_every)

@@ -9,16 +9,17 @@ import warpsph
 from warpsph import schemes
 from warpsph.errors import ParameterError
 from warpsph.params import NumericsParams
-from warpsph.schemes import DefaultScheme, PaperScheme, StepPlan
+from warpsph.schemes import DefaultScheme, DeltaPlusScheme, PaperScheme, StepPlan, TransportVelocityScheme
 
 
 def test_registry():
-    assert schemes.names() == ("default", "paper")
+    assert schemes.names() == ("default", "paper", "delta_plus", "tvf")
     assert schemes.get("default") is DefaultScheme and schemes.get("paper") is PaperScheme
-    with pytest.raises(ParameterError, match=r"scheme must be one of default, paper; got 'tvf'"):
-        schemes.get("tvf")
-    with pytest.raises(ParameterError, match=r"numerics\.scheme must be one of default, paper"):
-        NumericsParams(dx=1e-4, scheme="tvf")
+    assert schemes.get("delta_plus") is DeltaPlusScheme and schemes.get("tvf") is TransportVelocityScheme
+    with pytest.raises(ParameterError, match=r"scheme must be one of default, paper, delta_plus, tvf; got 'edac'"):
+        schemes.get("edac")
+    with pytest.raises(ParameterError, match=r"numerics\.scheme must be one of default, paper, delta_plus, tvf"):
+        NumericsParams(dx=1e-4, scheme="edac")
 
 
 @pytest.mark.parametrize("name", ["default", "paper"])
@@ -37,6 +38,7 @@ def test_numerics_take_the_scheme_options(name):
 @pytest.mark.parametrize("name, rates, walls", [
     ("default", ["rates_morris"], ["extrapolate_wall_velocity"]),
     ("paper", ["strain_and_density_rate", "momentum_strain"], []),
+    ("delta_plus", ["rates_morris"], ["extrapolate_wall_velocity"]),
 ])
 def test_step_plans(name, rates, walls):
     """evaluation at n | dt | predictor, evaluation at *, corrector; the wall model first."""
@@ -91,3 +93,40 @@ def test_a_new_scheme_is_one_class():
     finally:
         schemes.unregister("test-counting")
     assert "test-counting" not in schemes.names()
+
+
+def test_scheme_options():
+    """delta_plus: density diffusion 0.1 and A = 4 unless given; tvf: no shift, no diffusion."""
+    dp = NumericsParams(dx=1e-4, scheme="delta_plus")
+    assert (dp.shifting_coefficient, dp.density_diffusion) == (4.0, 0.1)
+    assert NumericsParams(dx=1e-4, scheme="delta_plus", density_diffusion=0.0).label == (
+        "delta_plus (density_diffusion=0.0)")
+    t = NumericsParams(dx=1e-4, scheme="tvf")
+    assert (t.shifting_coefficient, t.density_diffusion, t.viscosity_model) == (0.0, 0.0, "morris")
+    assert NumericsParams(dx=1e-4).density_diffusion == 0.0
+
+
+def test_the_tvf_plan_is_one_evaluation_per_step():
+    """[first step: the evaluation at n] | dt | kick-drift, evaluation at n+1, kick; the
+    evaluation runs once per step after the first."""
+    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8, scheme="tvf"), threads=1)
+    try:
+        plan = sim.solver.plan
+        evaluation = ["summation_density", "wall_state", "rates_transport"]
+        assert [l.name for l in plan.before_dt] == evaluation
+        assert [l.name for l in plan.after_dt] == ["kick_drift", "zero_accel_max", *evaluation, "kick"]
+        assert plan.carries_evaluation and [l.name for l in plan.refresh] == ["wall_state"]
+        sim.solver.profile.enabled = True
+        for _ in range(3):
+            sim.step()
+        counts = sim.solver.profile.totals
+        assert set(counts) >= {"rates_transport", "kick_drift", "kick"}
+    finally:
+        sim.close()
+
+
+def test_tvf_refuses_open_boundaries():
+    from warpsph.cases.open_channel import poiseuille_open
+
+    with pytest.raises(ParameterError, match="tvf scheme.*open boundaries"):
+        warpsph.Simulation(poiseuille_open(n_across=8, scheme="tvf"), threads=1).step()

@@ -201,6 +201,7 @@ class NumericsParams:
                                  f"got {self.density_reinit_every!r}")
         if self.neighbour_skin is not None and (not math.isfinite(self.neighbour_skin) or self.neighbour_skin < 0):
             raise ParameterError(f"numerics.neighbour_skin must be >= 0, got {self.neighbour_skin!r}")
+        self.make_scheme()  # a scheme's own checks of its options (ParameterError naming the key)
 
     @classmethod
     def for_scheme(cls, scheme: str, dx: float, **kwargs) -> "NumericsParams":

@@ -163,6 +163,7 @@ class Solver:
         self.use_graphs = wp.get_device(device).is_cuda and not profile
         self._plan = None
         self._graphs = None
+        self._evaluation_carried = False  # a plan.carries_evaluation step left its evaluation
         self._launch_pressure()
 
     @property
@@ -183,6 +184,7 @@ class Solver:
         self.boundaries.append(boundary)
         self._plan = None
         self._graphs = None
+        self._evaluation_carried = False
 
     # -- state of the step ------------------------------------------------------------------
     @property
@@ -267,6 +269,8 @@ class Solver:
             self.profile(launch.name, launch)
 
     def _first_half(self) -> None:
+        if self._evaluation_carried:
+            return
         for slots in self.context.accel_max:
             slots.zero_()
         self._run(self.plan.before_dt)
@@ -314,12 +318,13 @@ class Solver:
             wp.capture_launch(graphs[1])
         else:
             self._second_half()
+        self._evaluation_carried = self.plan.carries_evaluation
         every = self.params.numerics.density_reinit_every
         if every and (self.state.step + 1) % every == 0:
             prof("density_reinit", self.reinitialise_density)
         for boundary in self.boundaries:
             prof("boundaries", boundary.after_step, dt)
-        if self.use_graphs and self._graphs is None:
+        if self.use_graphs and self._graphs is None and not self.plan.carries_evaluation:
             self._capture_graphs()  # kernels are loaded now; capture for the following steps
         self.state.time += dt
         self.state.step += 1
@@ -396,6 +401,9 @@ class Solver:
         self.accel_max = float(meta["accel_max"])
         self.speed_max = float(meta["speed_max"])
         self.grid.builds = int(meta["grid_builds"])
+        # a carried evaluation (one-evaluation plans) is not part of the checkpoint: the next
+        # step evaluates at the restored state first
+        self._evaluation_carried = False
 
     # -- diagnostics ------------------------------------------------------------------------
     def interactions_per_evaluation(self) -> int:

@@ -17,3 +17,13 @@ def build(scalar):
         return bulk_modulus * drho / (rho0 + drho)
 
     return pressure
+
+
+@functools.lru_cache(maxsize=None)
+def build_inverse(scalar):
+    @wp.func
+    def density_deviation(p: scalar, rho0: scalar, bulk_modulus: scalar):
+        """drho = rho - rho0 of eq. 7 inverted: rho0 p / (K - p) [kg/m^3]."""
+        return rho0 * p / (bulk_modulus - p)
+
+    return density_deviation

@@ -12,6 +12,7 @@ from .base import VISCOUS_TERMS, WALL_MODELS, Scheme, StepPlan
 from .default import DefaultScheme
 from .delta_plus import DeltaPlusScheme
 from .paper import PaperScheme
+from .tvf import TransportVelocityScheme
 
 _SCHEMES: dict[str, type[Scheme]] = {}
 
@@ -55,6 +56,7 @@ def wall_velocity_models() -> tuple[str, ...]:
 register(DefaultScheme)
 register(PaperScheme)
 register(DeltaPlusScheme)
+register(TransportVelocityScheme)
 
-__all__ = ["Scheme", "StepPlan", "DefaultScheme", "PaperScheme", "DeltaPlusScheme", "register", "unregister", "names", "get",
+__all__ = ["Scheme", "StepPlan", "DefaultScheme", "PaperScheme", "DeltaPlusScheme", "TransportVelocityScheme", "register", "unregister", "names", "get",
            "viscosity_models", "wall_velocity_models"]

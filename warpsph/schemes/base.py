@@ -31,6 +31,21 @@ class StepPlan:
     before_dt: tuple
     after_dt: tuple
     refresh: tuple = ()
+    #: True: after_dt ends with the evaluation the next step starts from (one evaluation per
+    #: step, as the kick-drift-kick): it writes the next dt's max |a| into ``accel_max[0]``, and
+    #: before_dt runs only on a step with no such evaluation before it (the first one, the
+    #: first after the plan is recorded again or a checkpoint restored)
+    carries_evaluation: bool = False
+
+
+class ZeroSlots:
+    """A plan entry that zeroes reduction slots (a device memset, capturable in a CUDA graph)."""
+
+    def __init__(self, slots, name: str = "zero_accel_max"):
+        self.slots, self.name = slots, name
+
+    def __call__(self) -> None:
+        self.slots.zero_()
 
 
 def _morris(ctx, accel_max) -> list:
