@@ -184,7 +184,7 @@ def test_instability_names_the_cell_reynolds_number(tmp_path):
     wp.copy(sim.state.v, wp.array(v, dtype=sim.state.v.dtype, device=sim.state.v.device))
     wp.copy(sim.state.drho, wp.array(drho, dtype=sim.state.drho.dtype, device=sim.state.drho.device))
     with pytest.raises(InstabilityError, match=r"cell Reynolds number u_max dx/nu = 12.5 \(u_max = 0.1 m/s\), above "
-                                               r"the ~6 where the particles stay ordered: it needs dx <= 6 nu/u_max = "
+                                               r"the ~6 where the particles stay ordered \(default scheme\): it needs dx <= 6 nu/u_max = "
                                                r"6e-05 m \(>= 17 particles across 0.001 m; now dx = 0.000125 m\)"):
         guard.check_state(sim, config.GuardSettings())
     assert guard.cell_reynolds(sim)[0] == pytest.approx(12.5)

@@ -130,3 +130,28 @@ def test_tvf_refuses_open_boundaries():
 
     with pytest.raises(ParameterError, match="tvf scheme.*open boundaries"):
         warpsph.Simulation(poiseuille_open(n_across=8, scheme="tvf"), threads=1).step()
+
+
+def test_an_unstable_delta_plus_run_names_its_own_cell_reynolds_limit():
+    """The guard's message gives the cell Reynolds number and the spacing it would take with
+    the scheme's own limit (delta_plus: 30)."""
+    from warpsph import guard
+    from warpsph.errors import InstabilityError
+    from warpsph.kinds import FLUID
+
+    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8, scheme="delta_plus"), threads=1)
+    try:
+        state = sim.state
+        v = state.v.numpy()
+        v[state.kind.numpy() == FLUID] = (0.5, 0.0, 0.0)  # dx = 1.25e-4 m, nu = 1e-6: cell Re 62.5
+        drho = state.drho.numpy()
+        drho[3] = 80.0
+        wp.copy(state.v, wp.array(v, dtype=state.v.dtype, device="cpu"))
+        wp.copy(state.drho, wp.array(drho, dtype=state.drho.dtype, device="cpu"))
+        with pytest.raises(InstabilityError, match=r"cell Reynolds number u_max dx/nu = 62.5 \(u_max = 0.5 m/s\), "
+                                                   r"above the ~30 where the particles stay ordered \(delta_plus "
+                                                   r"scheme\): it needs dx <= 30 nu/u_max = 6e-05 m \(>= 17 "
+                                                   r"particles across 0.001 m"):
+            guard.check_state(sim, guard.GuardSettings())
+    finally:
+        sim.close()

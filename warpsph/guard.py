@@ -173,15 +173,17 @@ def _resolution(sim) -> str:
     if found is None:
         return "the fluid is at rest (cell Reynolds number 0)"
     re_cell, u_max = found
+    # a scheme that keeps its particles ordered further says how far (Scheme.cell_reynolds_limit)
+    limit = getattr(sim.solver.scheme, "cell_reynolds_limit", None) or CELL_REYNOLDS_LIMIT
     text = f"cell Reynolds number u_max dx/nu = {re_cell:.3g} (u_max = {u_max:.3g} m/s)"
-    if re_cell <= CELL_REYNOLDS_LIMIT:
-        return text + f", within the ~{CELL_REYNOLDS_LIMIT:g} where the particles stay ordered"
+    if re_cell <= limit:
+        return text + f", within the ~{limit:g} where the particles stay ordered"
     p = sim.params
-    dx_needed = CELL_REYNOLDS_LIMIT * p.fluid.kinematic_viscosity / u_max
+    dx_needed = limit * p.fluid.kinematic_viscosity / u_max
     width = sim.case.info.get("gap") or sim.case.info.get("mechanical_aperture") or p.scales.length
-    return (text + f", above the ~{CELL_REYNOLDS_LIMIT:g} where the particles stay ordered: it needs dx <= "
-            f"{CELL_REYNOLDS_LIMIT:g} nu/u_max = {dx_needed:.3g} m (>= {math.ceil(width / dx_needed)} particles "
-            f"across {width:.3g} m; now dx = {p.numerics.dx:.3g} m), or a lower velocity")
+    return (text + f", above the ~{limit:g} where the particles stay ordered ({sim.params.numerics.scheme} "
+            f"scheme): it needs dx <= {limit:g} nu/u_max = {dx_needed:.3g} m (>= {math.ceil(width / dx_needed)} "
+            f"particles across {width:.3g} m; now dx = {p.numerics.dx:.3g} m), or a lower velocity")
 
 
 def _causes(sim) -> str:

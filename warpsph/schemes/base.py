@@ -84,6 +84,9 @@ class Scheme:
     wall_velocity: str = "extrapolated"
     shifting_coefficient: float = 0.0
     density_diffusion: float = 0.0
+    #: the cell Reynolds number u_max dx / nu up to which the scheme keeps its particles ordered,
+    #: for the guard's message on an unstable run (None: the guard's general CELL_REYNOLDS_LIMIT)
+    cell_reynolds_limit: ClassVar[float | None] = None
 
     def __init__(self, numerics=None):
         """The scheme with the effective options of ``numerics`` (a NumericsParams; None: the

@@ -17,6 +17,8 @@ class DeltaPlusScheme(Scheme):
     wall_velocity = "extrapolated"
     shifting_coefficient = 4.0
     density_diffusion = 0.1
+    #: ordered and within 0.5 % of the start-up series at cell Re 30, 20 across (benchmarks/reynolds.py)
+    cell_reynolds_limit = 30.0
 
     def __init__(self, numerics=None):
         super().__init__(numerics)
