@@ -8,6 +8,7 @@ from .curves import WallCurve, load_wall_curves
 from .checks import coverage_holes
 from .domain import FlowDomain, build_domain, layers_for
 from .ports import Port, PortSpec
+from .periodic import PeriodicChannel, periodic_channel, periodic_spacing
 from .errors import GeometryError
 from .sampling import ParticleSet
 from .surface3d import SurfaceLayers, sample_surface_layers
@@ -23,6 +24,7 @@ __all__ = [
     "GeometryError", "WallCurve", "load_wall_curves", "ParticleSet", "Port", "PortSpec", "FlowDomain",
     "build_domain", "layers_for", "coverage_holes", "parallel_plates", "varying_aperture", "orthogonal_intersection",
     "asymmetric_intersection", "from_polylines", "SurfaceLayers", "sample_surface_layers",
+    "PeriodicChannel", "periodic_channel", "periodic_spacing",
     # 3D
     "HeightMap", "FractureSurfaces", "height_map_from_array", "load_height_map", "height_map_from_mesh",
     "surfaces_from_fluid_mesh", "self_affine_surface", "self_affine_pair", "scale_to_aperture",

@@ -5,6 +5,7 @@ from ..case import Case
 from .channel import couette, poiseuille
 from .fracture import (asymmetric_intersection_case, orthogonal_intersection_case, parallel_plates_case,
                        polyline_case, varying_aperture_case)
+from .periodic_fracture import periodic_varying_aperture
 from .open_channel import couette_open, open_channel, parallel_plate, poiseuille_open
 from .registry import CASES, RegisteredCase, case_names, register_case, registered_case
 from .extruded import extruded_varying_aperture, varying_aperture_columns
@@ -33,9 +34,12 @@ register_case("fracture_from_maps", fracture_from_maps, path_arguments=("lower",
 # eq. 17 over one wavelength: steady after ~3 e_max^2 / (pi^2 nu) ~ 0.3 s
 register_case("extruded_varying_aperture", extruded_varying_aperture, 0.5)
 register_case("varying_aperture_columns", varying_aperture_columns, 0.5)
+# the same wavelength on the open domains' conforming rows, against the finite-element reference
+register_case("periodic_varying_aperture", periodic_varying_aperture, 0.5)
 
 __all__ = ["Case", "CASES", "RegisteredCase", "case_names", "register_case", "registered_case",
            "couette", "poiseuille", "couette_open", "poiseuille_open", "parallel_plate", "open_channel",
            "parallel_plates_case", "varying_aperture_case", "orthogonal_intersection_case",
            "asymmetric_intersection_case", "polyline_case", "poiseuille_3d", "couette_3d", "duct",
-           "rough_fracture", "fracture_from_maps", "extruded_varying_aperture", "varying_aperture_columns"]
+           "rough_fracture", "fracture_from_maps", "extruded_varying_aperture", "varying_aperture_columns",
+           "periodic_varying_aperture"]
