@@ -155,3 +155,24 @@ def test_an_unstable_delta_plus_run_names_its_own_cell_reynolds_limit():
             guard.check_state(sim, guard.GuardSettings())
     finally:
         sim.close()
+
+
+def test_delta_plus_open_channel_keeps_its_mass():
+    """delta_plus with entry/exit layers (its shift ramped off next to them): the fluid's mass
+    stays what it was and the mass in equals the mass out, to one particle (cell Re 2.5, 10 across)."""
+    from warpsph.cases.open_channel import poiseuille_open
+    from warpsph.kinds import FLUID
+
+    sim = warpsph.Simulation(poiseuille_open(n_across=10, body_force=0.2, scheme="delta_plus"), threads=1)
+    try:
+        mass = sim.model.mass.numpy()
+        particle = float(mass[sim.state.kind.numpy() == FLUID].max())
+        m0 = float(mass[sim.state.kind.numpy() == FLUID].sum())
+        sim.advance_to(0.1)
+        crossed = sim.boundaries.mass_crossed_by_port()
+        assert crossed["inlet"] > 50 * particle  # the flow went through
+        assert abs(crossed["inlet"] - crossed["outlet"]) <= 1.01 * particle
+        kind, mass = sim.state.kind.numpy(), sim.model.mass.numpy()
+        assert abs(float(mass[kind == FLUID].sum()) - m0) <= 1.01 * particle
+    finally:
+        sim.close()
