@@ -52,11 +52,27 @@ def build_pair(scalar):
 def sun_term(config: common.KernelConfig):
     """``term(P, nb, m_j, grad) -> vec3`` for ``rates_morris.build``: the pair above with W_ij."""
     k = common.build(config)
-    sun_concentration_pair = build_pair(k.scalar)
+    scalar = k.scalar
+    sun_concentration_pair = build_pair(scalar)
+
+    if config.smoothing == "gaussian":
+        minus_half = scalar(-0.5)
+
+        @wp.func
+        def w_ij(P: k.Params, nb: k.Pair, grad: k.vec3):
+            """W_ij from the gradient the pass has already formed: the Gaussian's grad_i W_ij =
+            -2 W_ij / h^2 x_ij, so W_ij = -h^2/2 (grad . x_ij) / r^2 (no second exp, no sqrt)."""
+            return minus_half * wp.dot(grad, nb.x_ij) / (nb.r2 * P.inv_h * P.inv_h)
+
+    else:
+
+        @wp.func
+        def w_ij(P: k.Params, nb: k.Pair, grad: k.vec3):
+            return k.W(wp.sqrt(nb.r2), P)
 
     @wp.func
-    def term(P: k.Params, nb: k.Pair, m_j: k.scalar, grad: k.vec3):
-        return sun_concentration_pair(m_j, k.W(wp.sqrt(nb.r2), P), P.inv_w_dx, P.shift_kernel_ratio, grad)
+    def term(P: k.Params, nb: k.Pair, m_j: scalar, grad: k.vec3):
+        return sun_concentration_pair(m_j, w_ij(P, nb, grad), P.inv_w_dx, P.shift_kernel_ratio, grad)
 
     return term
 
