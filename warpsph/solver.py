@@ -401,9 +401,7 @@ class Solver:
         self.accel_max = float(meta["accel_max"])
         self.speed_max = float(meta["speed_max"])
         self.grid.builds = int(meta["grid_builds"])
-        # a carried evaluation (one-evaluation plans) is not part of the checkpoint: the next
-        # step evaluates at the restored state first
-        self._evaluation_carried = False
+        self._evaluation_carried = False  # not checkpointed: a one-evaluation plan evaluates at the restored state
 
     # -- diagnostics ------------------------------------------------------------------------
     def interactions_per_evaluation(self) -> int:
