@@ -27,7 +27,7 @@ def register(cls: type[Scheme]) -> type[Scheme]:
 
 def unregister(name: str) -> None:
     """Remove a scheme added with :func:`register` (the built-in ones stay)."""
-    if name in (DefaultScheme.name, PaperScheme.name):
+    if name in (DefaultScheme.name, PaperScheme.name, DeltaPlusScheme.name, TransportVelocityScheme.name):
         raise ValueError(f"the built-in scheme {name!r} cannot be removed")
     _SCHEMES.pop(name, None)
 
