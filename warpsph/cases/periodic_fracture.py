@@ -63,8 +63,8 @@ def periodic_varying_aperture(a: float = 5.0e-5, reynolds: float = 1.0, n_across
     if isinstance(a, bool) or not isinstance(a, (int, float)) or not (math.isfinite(a) and 0 <= a < 0.3 * MEAN_APERTURE):
         raise ParameterError(f"a must be >= 0 and below 0.3 e0 = {0.3 * MEAN_APERTURE:g} m, got {a!r}")
     reynolds = positive("reynolds", reynolds)
-    if isinstance(n_across, bool) or not isinstance(n_across, (int, float)) or not n_across >= 8:
-        raise ParameterError(f"n_across must be a number >= 8, got {n_across!r}")
+    if isinstance(n_across, bool) or not isinstance(n_across, (int, float)) or not 8 <= n_across < math.inf:
+        raise ParameterError(f"n_across must be a finite number >= 8, got {n_across!r}")
     nu = positive("viscosity", viscosity) / positive("density", density)
     dx = geometry.periodic_spacing(WAVELENGTH, MEAN_APERTURE / n_across)
     numerics = numerics_for("periodic_varying_aperture", scheme, dx, numerics_kwargs)
