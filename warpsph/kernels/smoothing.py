@@ -118,27 +118,7 @@ def build(name: str, scalar):
             r = wp.sqrt(r2)
             return dwdr(r, inv_h, norm) / r
 
-    if name == "gaussian":
-
-        @wp.func
-        def value_and_grad_factor(r2: scalar, inv_h: scalar, norm: scalar):
-            """(W, (1/r) dW/dr) from r^2 with the Gaussian's one exp."""
-            q2 = r2 * inv_h * inv_h
-            if q2 >= q2_max:
-                return scalar(0.0), scalar(0.0)
-            w = norm * wp.exp(-q2)
-            return w, -two * inv_h * inv_h * w
-
-    else:
-
-        @wp.func
-        def value_and_grad_factor(r2: scalar, inv_h: scalar, norm: scalar):
-            """(W, (1/r) dW/dr) from r^2 (r > 0)."""
-            r = wp.sqrt(r2)
-            return value(r, inv_h, norm), dwdr(r, inv_h, norm) / r
-
-    return SimpleNamespace(value=value, dwdr=dwdr, grad_factor=grad_factor, value_and_grad_factor=value_and_grad_factor,
-                           name=name)
+    return SimpleNamespace(value=value, dwdr=dwdr, grad_factor=grad_factor, name=name)
 
 
 def value_numpy(name: str, dim: int, h: float, r):
