@@ -9,16 +9,17 @@ import warpsph
 from warpsph import schemes
 from warpsph.errors import ParameterError
 from warpsph.params import NumericsParams
-from warpsph.schemes import DefaultScheme, PaperScheme, StepPlan
+from warpsph.schemes import DefaultScheme, DeltaPlusScheme, PaperScheme, StepPlan, TransportVelocityScheme
 
 
 def test_registry():
-    assert schemes.names() == ("default", "paper")
+    assert schemes.names() == ("default", "paper", "delta_plus", "tvf")
     assert schemes.get("default") is DefaultScheme and schemes.get("paper") is PaperScheme
-    with pytest.raises(ParameterError, match=r"scheme must be one of default, paper; got 'tvf'"):
-        schemes.get("tvf")
-    with pytest.raises(ParameterError, match=r"numerics\.scheme must be one of default, paper"):
-        NumericsParams(dx=1e-4, scheme="tvf")
+    assert schemes.get("delta_plus") is DeltaPlusScheme and schemes.get("tvf") is TransportVelocityScheme
+    with pytest.raises(ParameterError, match=r"scheme must be one of default, paper, delta_plus, tvf; got 'edac'"):
+        schemes.get("edac")
+    with pytest.raises(ParameterError, match=r"numerics\.scheme must be one of default, paper, delta_plus, tvf"):
+        NumericsParams(dx=1e-4, scheme="edac")
 
 
 @pytest.mark.parametrize("name", ["default", "paper"])
@@ -37,6 +38,7 @@ def test_numerics_take_the_scheme_options(name):
 @pytest.mark.parametrize("name, rates, walls", [
     ("default", ["rates_morris"], ["extrapolate_wall_velocity"]),
     ("paper", ["strain_and_density_rate", "momentum_strain"], []),
+    ("delta_plus", ["rates_morris"], ["extrapolate_wall_velocity"]),
 ])
 def test_step_plans(name, rates, walls):
     """evaluation at n | dt | predictor, evaluation at *, corrector; the wall model first (full lists)."""
@@ -137,3 +139,85 @@ def test_a_scheme_with_passes_of_its_own_keeps_full_lists():
             warpsph.Simulation(case, threads=1, pair_lists="half")
     finally:
         schemes.unregister("test-own-passes")
+
+def test_scheme_options():
+    """delta_plus: density diffusion 0.1 and A = 4 unless given; tvf: no shift, no diffusion."""
+    dp = NumericsParams(dx=1e-4, scheme="delta_plus")
+    assert (dp.shifting_coefficient, dp.density_diffusion) == (4.0, 0.1)
+    assert NumericsParams(dx=1e-4, scheme="delta_plus", density_diffusion=0.0).label == (
+        "delta_plus (density_diffusion=0.0)")
+    t = NumericsParams(dx=1e-4, scheme="tvf")
+    assert (t.shifting_coefficient, t.density_diffusion, t.viscosity_model) == (0.0, 0.0, "morris")
+    assert NumericsParams(dx=1e-4).density_diffusion == 0.0
+
+
+def test_the_tvf_plan_is_one_evaluation_per_step():
+    """[first step: the evaluation at n] | dt | kick-drift, evaluation at n+1, kick; the
+    evaluation runs once per step after the first."""
+    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8, scheme="tvf"), threads=1)
+    try:
+        plan = sim.solver.plan
+        evaluation = ["summation_density", "wall_state", "rates_transport"]
+        assert [l.name for l in plan.before_dt] == evaluation
+        assert [l.name for l in plan.after_dt] == ["kick_drift", "zero_accel_max", *evaluation, "kick"]
+        assert plan.carries_evaluation and [l.name for l in plan.refresh] == ["wall_state"]
+        sim.solver.profile.enabled = True
+        for _ in range(3):
+            sim.step()
+        counts = sim.solver.profile.totals
+        assert set(counts) >= {"rates_transport", "kick_drift", "kick"}
+    finally:
+        sim.close()
+
+
+def test_tvf_refuses_open_boundaries():
+    from warpsph.cases.open_channel import poiseuille_open
+
+    with pytest.raises(ParameterError, match="tvf scheme.*open boundaries"):
+        warpsph.Simulation(poiseuille_open(n_across=8, scheme="tvf"), threads=1).step()
+
+
+def test_an_unstable_delta_plus_run_names_its_own_cell_reynolds_limit():
+    """The guard's message gives the cell Reynolds number and the spacing it would take with
+    the scheme's own limit (delta_plus: 30)."""
+    from warpsph import guard
+    from warpsph.errors import InstabilityError
+    from warpsph.kinds import FLUID
+
+    sim = warpsph.Simulation(warpsph.poiseuille(n_across=8, scheme="delta_plus"), threads=1)
+    try:
+        state = sim.state
+        v = state.v.numpy()
+        v[state.kind.numpy() == FLUID] = (0.5, 0.0, 0.0)  # dx = 1.25e-4 m, nu = 1e-6: cell Re 62.5
+        drho = state.drho.numpy()
+        drho[3] = 80.0
+        wp.copy(state.v, wp.array(v, dtype=state.v.dtype, device="cpu"))
+        wp.copy(state.drho, wp.array(drho, dtype=state.drho.dtype, device="cpu"))
+        with pytest.raises(InstabilityError, match=r"cell Reynolds number u_max dx/nu = 62.5 \(u_max = 0.5 m/s\), "
+                                                   r"above the ~30 where the particles stay ordered \(delta_plus "
+                                                   r"scheme\): it needs dx <= 30 nu/u_max = 6e-05 m \(>= 17 "
+                                                   r"particles across 0.001 m"):
+            guard.check_state(sim, guard.GuardSettings())
+    finally:
+        sim.close()
+
+
+def test_delta_plus_open_channel_keeps_its_mass():
+    """delta_plus with entry/exit layers (its shift ramped off next to them): the fluid's mass
+    stays what it was and the mass in equals the mass out, to one particle (cell Re 2.5, 10 across)."""
+    from warpsph.cases.open_channel import poiseuille_open
+    from warpsph.kinds import FLUID
+
+    sim = warpsph.Simulation(poiseuille_open(n_across=10, body_force=0.2, scheme="delta_plus"), threads=1)
+    try:
+        mass = sim.model.mass.numpy()
+        particle = float(mass[sim.state.kind.numpy() == FLUID].max())
+        m0 = float(mass[sim.state.kind.numpy() == FLUID].sum())
+        sim.advance_to(0.1)
+        crossed = sim.boundaries.mass_crossed_by_port()
+        assert crossed["inlet"] > 50 * particle  # the flow went through
+        assert abs(crossed["inlet"] - crossed["outlet"]) <= 1.01 * particle
+        kind, mass = sim.state.kind.numpy(), sim.model.mass.numpy()
+        assert abs(float(mass[kind == FLUID].sum()) - m0) <= 1.01 * particle
+    finally:
+        sim.close()

@@ -120,11 +120,14 @@ class Solver:
         lists.entries = wp.zeros((n, self.max_neighbours), dtype=wp.int32, device=device)
         lists.counts, lists.count_max, lists.x_at_build = zeros(n, wp.int32), zeros(nc, wp.int32), zeros(n, vec3)
         control = k.StepControl()
-        control.dt = zeros(1, scalar)
+        # [dt | the max |v| read back with it], set from the host in one copy per step
+        self._step_values = zeros(2, scalar)
+        control.dt = self._step_values[0:1]
+        control.flow_speed = self._step_values[1:2]
         control.displacement_max = self.reductions[nc : 2 * nc]
         control.speed_max = self.reductions[2 * nc : 3 * nc]
         self._motion = self.reductions[nc : 3 * nc]  # both of the corrector's maxima, zeroed in one call
-        self._dt_host = wp.zeros(1, dtype=scalar, device="cpu", pinned=wp.get_device(device).is_cuda)
+        self._step_values_host = wp.zeros(2, dtype=scalar, device="cpu", pinned=wp.get_device(device).is_cuda)
         pair_sums = None
         if self.pair_lists == "half":
             # zero between evaluations: the pass that finishes the rates zeroes what it read
@@ -152,6 +155,7 @@ class Solver:
         self.use_graphs = wp.get_device(device).is_cuda and not profile
         self._plan = None
         self._graphs = None
+        self._evaluation_carried = False  # a plan.carries_evaluation step left its evaluation
         self._launch_pressure()
 
     @property
@@ -172,6 +176,7 @@ class Solver:
         self.boundaries.append(boundary)
         self._plan = None
         self._graphs = None
+        self._evaluation_carried = False
 
     # -- state of the step ------------------------------------------------------------------
     @property
@@ -256,6 +261,8 @@ class Solver:
             self.profile(launch.name, launch)
 
     def _first_half(self) -> None:
+        if self._evaluation_carried:
+            return
         for slots in self.context.accel_max:
             slots.zero_()
         self._run(self.plan.before_dt)
@@ -296,18 +303,20 @@ class Solver:
         dt = self.params.time_step(self.accel_max)
         if dt_max is not None:
             dt = min(dt, dt_max)
-        self._dt_host.numpy()[0] = dt
-        wp.copy(self.context.control.dt, self._dt_host)
+        values = self._step_values_host.numpy()
+        values[0], values[1] = dt, self.speed_max
+        wp.copy(self._step_values, self._step_values_host)
         if graphs is not None:
             wp.capture_launch(graphs[1])
         else:
             self._second_half()
+        self._evaluation_carried = self.plan.carries_evaluation
         every = self.params.numerics.density_reinit_every
         if every and (self.state.step + 1) % every == 0:
             prof("density_reinit", self.reinitialise_density)
         for boundary in self.boundaries:
             prof("boundaries", boundary.after_step, dt)
-        if self.use_graphs and self._graphs is None:
+        if self.use_graphs and self._graphs is None and not self.plan.carries_evaluation:
             self._capture_graphs()  # kernels are loaded now; capture for the following steps
         self.state.time += dt
         self.state.step += 1
@@ -384,6 +393,7 @@ class Solver:
         self.accel_max = float(meta["accel_max"])
         self.speed_max = float(meta["speed_max"])
         self.grid.builds = int(meta["grid_builds"])
+        self._evaluation_carried = False  # not checkpointed: a one-evaluation plan evaluates at the restored state
 
     # -- diagnostics ------------------------------------------------------------------------
     def interactions_per_evaluation(self) -> int:

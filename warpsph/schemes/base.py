@@ -31,6 +31,21 @@ class StepPlan:
     before_dt: tuple
     after_dt: tuple
     refresh: tuple = ()
+    #: True: after_dt ends with the evaluation the next step starts from (one evaluation per
+    #: step, as the kick-drift-kick): it writes the next dt's max |a| into ``accel_max[0]``, and
+    #: before_dt runs only on a step with no such evaluation before it (the first one, the
+    #: first after the plan is recorded again or a checkpoint restored)
+    carries_evaluation: bool = False
+
+
+class ZeroSlots:
+    """A plan entry that zeroes reduction slots (a device memset, capturable in a CUDA graph)."""
+
+    def __init__(self, slots, name: str = "zero_accel_max"):
+        self.slots, self.name = slots, name
+
+    def __call__(self) -> None:
+        self.slots.zero_()
 
 
 def _morris(ctx, accel_max) -> list:
@@ -66,12 +81,18 @@ class Scheme:
     #: one line for listings
     description: ClassVar[str] = ""
     #: the options NumericsParams fills from the scheme (its overrides win)
-    OPTIONS: ClassVar[tuple[str, ...]] = ("viscosity_model", "wall_velocity", "shifting_coefficient")
+    OPTIONS: ClassVar[tuple[str, ...]] = ("viscosity_model", "wall_velocity", "shifting_coefficient",
+                                          "density_diffusion")
     viscosity_model: str = "morris"
     wall_velocity: str = "extrapolated"
     shifting_coefficient: float = 0.0
     #: whether the step has a half-list plan (:meth:`half_list_plan`; see supports_half_lists)
     half_lists: ClassVar[bool] = False
+
+    density_diffusion: float = 0.0
+    #: the cell Reynolds number u_max dx / nu up to which the scheme keeps its particles ordered,
+    #: for the guard's message on an unstable run (None: the guard's general CELL_REYNOLDS_LIMIT)
+    cell_reynolds_limit: ClassVar[float | None] = None
 
     def __init__(self, numerics=None):
         """The scheme with the effective options of ``numerics`` (a NumericsParams; None: the
@@ -83,6 +104,11 @@ class Scheme:
     @classmethod
     def option_defaults(cls) -> dict:
         return {option: getattr(cls, option) for option in cls.OPTIONS}
+
+    def fill_params(self, params, resolved) -> None:
+        """Set the fields of the kernels' parameter struct that only this scheme uses
+        (``kernels/structs.py``, after the scheme options; zero unless a scheme sets them);
+        ``resolved``: the ResolvedParams filling it."""
 
     # -- assembling the passes --------------------------------------------------------------
     def wall_passes(self, ctx) -> list:
