@@ -192,6 +192,32 @@ def write_tables(rows: list[dict], out_dir: Path, stem: str = "rough_fracture") 
     return result
 
 
+def markdown_tables(result: dict) -> str:
+    """The study's rows, Forchheimer fits and resolution pairs as Markdown (docs/rough_fractures.md)."""
+    lines = ["| sigma/<e> | seed | across | particles | Re target | Re | e_h/<e> SPH | Reynolds eq. | ZB | "
+             "q / q_Reynolds | steady | steps | wall s |", "|" + "---|" * 13]
+    for r in sorted(result["rows"], key=lambda r: (r["relative_std"], r["seed"], r["n_across"], r["reynolds_target"])):
+        if r.get("error"):
+            lines.append(f"| {r['relative_std']:g} | {r['seed']} | {r['n_across']} | | {r['reynolds_target']:g} | "
+                         f"{r['error']} | | | | | | | |")
+            continue
+        lines.append(f"| {r['relative_std']:g} | {r['seed']} | {r['n_across']} | {r['particles']} | "
+                     f"{r['reynolds_target']:g} | {r['re_sph']:.3g} | {r['e_h_sph_over_mean']:.4f} | "
+                     f"{r['e_h_reynolds_over_mean']:.4f} | {r['e_h_zb_over_mean']:.4f} | {r['q_over_q_reynolds']:.4f} | "
+                     f"{r['steady']} | {r['steps']} | {r['wall_s']:.0f} |")
+    lines += ["", "| sigma/<e> | seed | across | points | Re range | e_h/<e> of A | Re at 10 % non-linear | "
+              "extrapolated |", "|" + "---|" * 8]
+    for f in result["forchheimer"]:
+        lines.append(f"| {f['relative_std']:g} | {f['seed']} | {f['n_across']} | {f['points']} | "
+                     f"{f['re_range'][0]:.3g}-{f['re_range'][1]:.3g} | {f['e_h_linear_over_mean']:.4f} | "
+                     f"{f['re_nonlinear_10pct']:.3g} | {f['extrapolated']} |")
+    lines += ["", "| sigma/<e> | seed | Re target | across | particles (fine) | e_h change |", "|" + "---|" * 6]
+    for c in result["convergence"]:
+        lines.append(f"| {c['relative_std']:g} | {c['seed']} | {c['reynolds_target']:g} | {c['coarse']} -> "
+                     f"{c['fine']} | {c['particles_fine']} | {c['e_h_change']:+.2%} |")
+    return "\n".join(lines)
+
+
 def run_study(points: list[dict], out_dir, threads: int | None = None, log=print, stem: str = "rough_fracture",
               rows: list[dict] | None = None) -> dict:
     """Every point in turn (a fracture's points in ascending Re, continued); the tables after each.
@@ -268,9 +294,15 @@ def main(argv=None) -> int:
     p.add_argument("--max-windows", type=float, default=DEFAULTS["max_windows"],
                    help="a point stops unsteady after this many windows <e>^2 / (pi^2 nu)")
     p.add_argument("--resume", action="store_true", help="keep the steady rows already in OUT and run the rest")
+    p.add_argument("--render", metavar="JSON", help="print the tables of a study's JSON as Markdown and stop")
     p.add_argument("--quick", action="store_true", help="a small smoke run (0.4 mm patch, <e> = 0.1 mm, Re 0.1 and 1 "
                                                        "at 6 across, Re 0.1 at 8)")
     args = p.parse_args(argv)
+    if args.render:
+        import json
+
+        print(markdown_tables(json.loads(Path(args.render).read_text())))
+        return 0
     extra = {"length": args.length, "rel_tol": args.rel_tol, "max_windows": args.max_windows}
     if args.kernel:
         extra["kernel"] = args.kernel

@@ -141,3 +141,28 @@ def warm_kernels(points, log=None) -> int:
         finally:
             sim.close()
     return len(seen)
+
+
+def estimated_work(point) -> float:
+    """Particles x steps to the point's end time (``warpsph.cost``; "startup": the case's own,
+    as the point's run sets it), from its case alone (no Simulation): the order the points are
+    submitted in, longest first, so that two workers do not end with one long point left on one
+    of them. 0 for a point whose case does not build (it fails on its worker, with its message
+    in the table)."""
+    import copy
+
+    from .. import cost
+    from ..config import config_from_dict
+    from ..runner.flow_monitor import default_end_time
+
+    doc = copy.deepcopy(point.doc)
+    end = doc["run"].get("end_time")
+    if end == "startup":
+        doc["run"]["end_time"] = 1.0
+    try:
+        case = config_from_dict(doc, source="cost").build()
+    except ParameterError:
+        return 0.0
+    if end == "startup":
+        end = default_end_time(case)
+    return float(len(case.particles)) * cost.steps_estimate(case.params, float(end))

@@ -143,8 +143,11 @@ def _submit_and_wait(client, study, todo, out, table, result, quiet, stream) -> 
     event_name = f"warpsph-study-cancel-{uuid.uuid4().hex}"
     Event(event_name, client=client).clear()
     t1 = time.perf_counter()
+    # longest first (Dask runs higher priorities first): the classic longest-processing-time order
+    work = {p.id: cluster.estimated_work(p) for p in todo}
+    todo = sorted(todo, key=lambda p: -work[p.id])
     futures = {client.submit(run_point, point_spec(study, p, out, event_name), key=f"warpsph-point-{p.id}",
-                             pure=False): p for p in todo}
+                             pure=False, priority=rank): p for rank, p in zip(range(len(todo), 0, -1), todo)}
     bar = _Bar(len(table.points), result.reused, quiet, stream)
     pending = dict(futures)
     try:
