@@ -82,7 +82,7 @@ def periodic_run(n_across: int, end_time: float, samples: int = 20) -> dict:
     from warpsph.case import Case
     from warpsph.cases import varying_aperture_case
     from warpsph.kinds import FLUID, WALL
-    from warpsph.params import resolve
+    from warpsph.resolved import resolve
     from warpsph.simulation import Simulation
 
     length = 1.0e-3

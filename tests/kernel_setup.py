@@ -10,7 +10,8 @@ import reference as R
 import reference_step as RS
 from warpsph import builder
 from warpsph.kinds import WALL
-from warpsph.params import FlowScales, FluidParams, NumericsParams, resolve
+from warpsph.params import FlowScales, FluidParams, NumericsParams
+from warpsph.resolved import resolve
 from warpsph.solver import Solver
 
 GAP = 1.0e-3

@@ -14,7 +14,6 @@ from scipy.sparse.linalg import spsolve
 
 from warpsph import cli
 from warpsph.analysis.validation import validate_channel
-from warpsph.analysis.validation_3d import validate_duct
 from warpsph.cases import (duct, extruded_varying_aperture, poiseuille_3d, rough_fracture,
                            varying_aperture_columns)
 from warpsph.cases.three_d import duct_centre_velocity, duct_flow_rate

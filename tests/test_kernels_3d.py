@@ -19,7 +19,8 @@ from warpsph import builder
 from warpsph.kernels import common
 from warpsph.kinds import FLUID, WALL
 from warpsph.neighbours import NeighbourGrid
-from warpsph.params import FlowScales, FluidParams, NumericsParams, resolve
+from warpsph.params import FlowScales, FluidParams, NumericsParams
+from warpsph.resolved import resolve
 from warpsph.solver import Solver
 
 DX = 1.0e-4

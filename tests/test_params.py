@@ -10,7 +10,8 @@ import reference as R
 import reference_step as RS
 import warpsph
 from warpsph.errors import ParameterError
-from warpsph.params import FlowScales, FluidParams, NumericsParams, resolve
+from warpsph.params import FlowScales, FluidParams, NumericsParams
+from warpsph.resolved import resolve
 
 NAN = float("nan")
 SCALES = dict(velocity=2.5e-5, length=1e-3, body_force=2e-4)

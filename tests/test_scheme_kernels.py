@@ -14,7 +14,7 @@ import warp as wp
 import reference as R
 import reference_schemes as RX
 import reference_step as RS
-from kernel_setup import MU, RHO0, TOL64, V_SCALE, Setup, rel_err
+from kernel_setup import RHO0, TOL64, V_SCALE, Setup, rel_err
 from test_integrator import periodic_diff, reference_params, reference_state
 from warpsph.errors import ParameterError
 from warpsph.kinds import ENTRY, FLUID, WALL

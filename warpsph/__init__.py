@@ -13,7 +13,8 @@ from .case import Case
 from .cases import couette, poiseuille
 from .errors import CapacityError, InstabilityError, ParameterError
 from .kinds import ParticleKind
-from .params import FlowScales, FluidParams, NumericsParams, ResolvedParams, resolve
+from .params import FlowScales, FluidParams, NumericsParams
+from .resolved import ResolvedParams, resolve
 from .simulation import Simulation
 
 __version__ = "0.1.0"

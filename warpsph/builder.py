@@ -9,7 +9,7 @@ import warp as wp
 
 from .errors import ParameterError
 from .kinds import INACTIVE, ParticleKind
-from .params import ResolvedParams
+from .resolved import ResolvedParams
 from .state import Model, State, allocate
 
 

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Callable
 import numpy as np
 
 from .builder import ParticleArrays
-from .params import ResolvedParams
+from .resolved import ResolvedParams
 
 if TYPE_CHECKING:
     from geometry import FlowDomain

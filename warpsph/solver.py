@@ -27,7 +27,7 @@ from .errors import CapacityError, ParameterError
 from .kernels import common, density, integrate, neighbour_list
 from .launcher import Launcher, PhaseTimer, resolve_pair_lists
 from .neighbours import NeighbourGrid
-from .params import ResolvedParams
+from .resolved import ResolvedParams
 from .state import Model, State, particle_struct
 
 

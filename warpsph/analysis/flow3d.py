@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 
 from ..errors import ParameterError
 from ..kinds import FLUID

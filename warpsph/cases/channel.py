@@ -14,7 +14,8 @@ import numpy as np
 from .. import exact
 from ..builder import ParticleArrays
 from ..kinds import FLUID, WALL
-from ..params import FlowScales, FluidParams, resolve
+from ..params import FlowScales, FluidParams
+from ..resolved import resolve
 from ..case import Case
 from ..cost import check_fits
 from ..errors import require_nonnegative

@@ -41,7 +41,8 @@ from ..case import Case
 from ..cost import check_fits, lattice_particles
 from ..errors import ParameterError, require_choice
 from ..kinds import ENTRY, EXIT, FLUID, WALL
-from ..params import FlowScales, FluidParams, NumericsParams, morris_sound_speed, resolve
+from ..params import FlowScales, FluidParams, NumericsParams, morris_sound_speed
+from ..resolved import resolve
 
 DRIVINGS = ("body-force", "velocity")
 PROFILES = ("poiseuille", "uniform")

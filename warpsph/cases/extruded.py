@@ -23,7 +23,8 @@ from ..builder import ParticleArrays
 from ..case import Case
 from ..errors import ParameterError
 from ..kinds import FLUID, WALL
-from ..params import FluidParams, resolve
+from ..params import FluidParams
+from ..resolved import resolve
 from .arguments import numerics_for, positive
 from .rough_fracture import fracture_case
 from .three_d import min_periodic_cells

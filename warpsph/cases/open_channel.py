@@ -31,7 +31,8 @@ from ..builder import ParticleArrays
 from ..cost import check_fits
 from ..errors import ParameterError, require_nonnegative
 from ..kinds import FLUID, WALL
-from ..params import FlowScales, FluidParams, NumericsParams, resolve
+from ..params import FlowScales, FluidParams, NumericsParams
+from ..resolved import resolve
 from ..case import Case
 from .arguments import numerics_for, positive, spacing
 

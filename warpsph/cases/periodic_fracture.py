@@ -25,7 +25,8 @@ from ..builder import ParticleArrays
 from ..case import Case
 from ..errors import ParameterError
 from ..kinds import FLUID, WALL
-from ..params import FlowScales, FluidParams, morris_sound_speed, resolve
+from ..params import FlowScales, FluidParams, morris_sound_speed
+from ..resolved import resolve
 from .arguments import numerics_for, positive
 from .extruded import MEAN_APERTURE, WAVELENGTH
 

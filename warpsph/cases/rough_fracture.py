@@ -40,7 +40,8 @@ import geometry
 from .. import exact
 from ..errors import ParameterError
 from ..exact.reynolds_equation import (parallel_plate_aperture, solve_reynolds, zimmerman_bodvarsson_aperture)
-from ..params import FlowScales, FluidParams, morris_sound_speed, resolve
+from ..params import FlowScales, FluidParams, morris_sound_speed
+from ..resolved import resolve
 from .arguments import numerics_for, positive
 from .domain_case import from_geometry
 from .three_d import case_from_domain3d, periodic_box

@@ -22,7 +22,8 @@ from ..builder import ParticleArrays
 from ..case import Case
 from ..errors import require_nonnegative
 from ..kinds import FLUID, WALL
-from ..params import FlowScales, FluidParams, NumericsParams, resolve
+from ..params import FlowScales, FluidParams, NumericsParams
+from ..resolved import resolve
 from .arguments import numerics_for, positive, spacing
 from .domain_case import from_geometry
 

@@ -10,7 +10,8 @@ from pathlib import Path
 from ..cases import CASES
 from ..cases.arguments import RENAMED
 from ..errors import ParameterError
-from ..params import FluidParams, resolve
+from ..params import FluidParams
+from ..resolved import resolve
 from .schema import keys
 
 #: [fluid] keys (FluidParams fields) and the [numerics] keys a builder does not take as arguments:

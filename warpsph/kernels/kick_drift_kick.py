@@ -23,7 +23,7 @@ from . import common, transport_velocity
 @functools.lru_cache(maxsize=None)
 def build(config: common.KernelConfig):
     k = common.build(config)
-    scalar, vec3 = k.scalar, k.vec3
+    scalar = k.scalar
     Params, Particles, Neighbours, Rates, StepControl = k.Params, k.Particles, k.Neighbours, k.Rates, k.StepControl
     Transport = transport_velocity.transport_struct(scalar)
     transport_offset = transport_velocity.build_pairs(scalar).transport_offset

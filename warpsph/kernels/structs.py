@@ -1,7 +1,7 @@
 """The ``wp.struct``s every kernel takes instead of loose arrays.
 
 * ``Params`` (``P`` in the kernels): the run's parameters, filled once by
-  `warpsph.params.ResolvedParams.to_warp` from the frozen parameter dataclasses; all SI.
+  `warpsph.resolved.ResolvedParams.to_warp` from the frozen parameter dataclasses; all SI.
 * ``Particles`` (``S``): the particle arrays, one slot per particle -- the state that the
   step evolves and the static per-slot data (mass, prescribed wall velocity) beside it.
 * ``Neighbours`` (``N``): the hash grid, the Verlet lists built from it and the positions
