@@ -27,8 +27,10 @@ def add_common_options(p) -> None:
     p.add_argument("--json", dest="json_path", default=None, help="write the results as JSON here")
     p.add_argument("--plot", action="store_true", help="write PNG plots beside the JSON (needs matplotlib)")
     p.add_argument("--quiet", action="store_true", help="print the result table only, no progress lines")
+    from . import schemes
+
     p.add_argument("--scheme", choices=scheme_names(), default="default",
-                   help="default: Morris viscosity + extrapolated dummies; paper: eqs. 9-10 + fixed dummies")
+                   help="; ".join(f"{name}: {schemes.get(name).description}" for name in scheme_names()))
 
 
 def _channel_runner(name):
