@@ -152,17 +152,10 @@ def estimated_work(point) -> float:
     import copy
 
     from .. import cost
-    from ..config import config_from_dict
-    from ..runner.flow_monitor import default_end_time
+    from .point import case_and_end_time
 
-    doc = copy.deepcopy(point.doc)
-    end = doc["run"].get("end_time")
-    if end == "startup":
-        doc["run"]["end_time"] = 1.0
     try:
-        case = config_from_dict(doc, source="cost").build()
+        case, end = case_and_end_time(copy.deepcopy(point.doc), source="cost")
     except ParameterError:
         return 0.0
-    if end == "startup":
-        end = default_end_time(case)
-    return float(len(case.particles)) * cost.steps_estimate(case.params, float(end))
+    return float(len(case.particles)) * cost.steps_estimate(case.params, end)

@@ -147,6 +147,16 @@ def _finished_summary(folder: Path) -> dict | None:
     return summary if summary.get("status") == "finished" else None
 
 
+def case_and_end_time(doc: dict, source: str):
+    """(the point's case, its end time [s]): an end time "startup" is the case's own
+    (``default_end_time``), the document checked with a stand-in first. ``doc`` is not changed."""
+    end = doc["run"]["end_time"]
+    if end == "startup":
+        doc = {**doc, "run": {**doc["run"], "end_time": 1.0}}
+    case = config_from_dict(doc, source=source).build()
+    return case, float(default_end_time(case) if end == "startup" else end)
+
+
 def _make_run(spec: dict, folder: Path) -> tuple[Run, bool]:
     """(the Run, resumed?): from the point's checkpoint if it has one, else afresh."""
     if (folder / CHECKPOINT_NAME).is_file():
@@ -155,13 +165,8 @@ def _make_run(spec: dict, folder: Path) -> tuple[Run, bool]:
 
     doc = copy.deepcopy(spec["doc"])
     source = f"point {spec['id']}"
-    end = doc["run"]["end_time"]
-    if end == "startup":
-        doc["run"]["end_time"] = 1.0  # checked with a stand-in, then set from the case
-    case = config_from_dict(doc, source=source).build()
-    if end == "startup":
-        end = default_end_time(case)
-    doc["run"]["end_time"] = float(end)
+    case, end = case_and_end_time(doc, source)
+    doc["run"]["end_time"] = end
     doc.setdefault("output", {})["interval"] = float(end) / spec["measure"]["samples"]
     cfg = config_from_dict(doc, source=source)
     sim = Simulation(case, device=cfg.run.device, threads=cfg.run.threads)
