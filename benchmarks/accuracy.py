@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # this checkout's warpsph, not an installed one
 
 from common import append_results  # noqa: E402
 
@@ -26,6 +27,7 @@ from common import append_results  # noqa: E402
 def main(argv=None) -> int:
     import warpsph  # noqa: F401  (quiet Warp)
     from warpsph.analysis.validation import validate_channel
+    from warpsph.params import DEFAULT_MORRIS_REGULARISATION
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--across", type=int, nargs="+", default=[20, 40, 80])
@@ -56,7 +58,7 @@ def main(argv=None) -> int:
                           + f"  ({r['steps']} steps, {time.perf_counter() - t0:.0f} s)", flush=True)
 
     labels = ["0.0225", "0.045", "0.1125", "steady"]
-    eta = 0.01 if args.morris_regularisation is None else args.morris_regularisation
+    eta = DEFAULT_MORRIS_REGULARISATION[2] if args.morris_regularisation is None else args.morris_regularisation
     lines = ["Relative L2 error of the SPH profile against the series (periodic strip of "
              f"{args.length * 1e3:g} mm, x-independent flow; Morris eta^2 = {eta:g} h^2):", "",
              "| case | scheme | precision | across | particles | steps | " + " | ".join(f"t = {l}" for l in labels)

@@ -7,8 +7,8 @@ Both are driven by the FEM reference's body force for Re = 1 of the cubic law at
 (F = 12 nu^2 Re / e0^3) and run until q (the flow rate per unit width, the particles' mean
 flux over the period) moves by less than ``--rel-tol`` over e0^2 / (pi^2 nu). Pairs:
 
-* "defaults": the 3D default (Wendland C2, eta^2 = 0.001 h^2) against the 2D default (Gaussian,
-  eta^2 = 0.01 h^2): what a user gets;
+* "defaults": the 3D default against the 2D default (both the Gaussian with eta^2 = 0.001 h^2
+  since the 2D default regularisation moved from 0.01 to 0.001): what a user gets;
 * "matched": both with the same kernel and regularisation (each kernel in turn), so that the
   difference is the dimension alone.
 
@@ -74,7 +74,8 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     force = 12.0 * NU * NU * args.re / E0**3
     pairs = {"defaults": ({}, {}),
-             "matched gaussian": ({"kernel": "gaussian", "morris_regularisation": 0.01}, {}),
+             "matched gaussian": ({"kernel": "gaussian", "morris_regularisation": 0.001},
+                                  {"kernel": "gaussian", "morris_regularisation": 0.001}),
              "matched wendland_c2": ({}, {"kernel": "wendland_c2", "morris_regularisation": 0.001})}
     rows = []
     for a in args.a:

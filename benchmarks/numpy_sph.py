@@ -84,14 +84,15 @@ class NumpySPH:
     x = (i+0.5)dx, i < n_along, dx = gap/n_across, L_x = n_along dx; ceil(support/dx) rows of
     wall dummies below 0 and above gap; m = rho0 dx^2; fluid and walls at rest, drho = 0.
     Defaults (docs/physics.md): c0 from Morris's criteria with delta = 0.01, V = F gap^2/(8nu),
-    L = gap; K = rho0 c0^2; D = V^2; r0 = dx; n1 = 12, n2 = 4.
+    L = gap; K = rho0 c0^2; D = V^2; r0 = dx; n1 = 12, n2 = 4; Morris's eta^2 = 0.001 h^2.
     Positions are stored as (N, 2) (z = 0 implicitly).
     """
 
     def __init__(self, n_across, gap=1e-3, n_along=None, body_force=2e-4, nu=1e-6,
                  rho0=1000.0, h_factor=1.1, kernel="gaussian", viscosity="morris",
                  wall_mode="extrapolated", dtype=np.float64, c0=None, K=None, D=None,
-                 dt=None):
+                 dt=None, morris_regularisation=0.001):
+        self.morris_regularisation = morris_regularisation
         self.dtype = np.dtype(dtype)
         self.kernel = kernel
         self.viscosity = viscosity
@@ -239,7 +240,7 @@ class NumpySPH:
         # viscosity
         if self.viscosity == "morris":
             xg = np.einsum("pk,pk->p", xij, g)
-            t = 2.0 * self.mu * xg / (rho[i] * rho[j] * (r * r + 0.01 * self.h**2))
+            t = 2.0 * self.mu * xg / (rho[i] * rho[j] * (r * r + self.morris_regularisation * self.h**2))
             tv = t[:, None] * vij
             acc += _segsum(i, m[j][:, None] * tv, n) - _segsum(j, m[i][:, None] * tv, n)
         else:

@@ -111,7 +111,8 @@ class Setup:
         p = R.pressure(drho, RHO0, self.params.bulk_modulus)
         eps = R.strain_rate(x, v, self.m, rho, self.kind, **pk)
         acc = R.acceleration(x, v, self.m, rho, p, self.kind, MU, viscosity=self.viscosity_model, eps=eps,
-                             body_force=self.body_force, D=self.D, r0=self.dx, **pk)
+                             body_force=self.body_force, D=self.D, r0=self.dx,
+                             morris_regularisation=self.params.numerics.morris_regularisation, **pk)
         rate = R.density_rate(x, v, self.m, self.kind, v_wall=self.v_wall, **pk)
         if self.density_diffusion:
             rate = rate + R.density_diffusion(x, drho, self.m, rho, self.kind, self.h,

@@ -156,7 +156,8 @@ def tvf_evaluation(state: State, P, x, v, drho, dv, pb, dx, a_coefficient=1.0):
     v, p, drho = wall_state(x, v, p, drho, kind, state.v_wall, P.h, P.rho0, P.K, **pk)
     rho = P.rho0 + drho
     acc = acceleration(x, v, state.m, rho, p, kind, P.mu, P.h, P.kernel, P.dim, P.periodic_x, viscosity="morris",
-                       body_force=P.body_force, D=P.D, r0=P.r0, n1=P.n1, n2=P.n2)
+                       body_force=P.body_force, D=P.D, r0=P.r0, n1=P.n1, n2=P.n2,
+                       morris_regularisation=P.morris_regularisation)
     acc = acc + a_coefficient * transport_stress(x, v, dv, state.m, rho, kind, P.h, **pk)
     a_b = transport_acceleration(x, state.m, rho, kind, pb, P.h, **pk)
     a_b = a_b * port_ramp(x, kind, P.h, P.kernel, P.periodic_x)[:, None]

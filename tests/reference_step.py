@@ -50,6 +50,7 @@ class Params:
     density_diffusion: float = 0.0  # delta (the coefficient is delta h c0)
     shifting: float = 0.0  # A of the shift -A h |v| dt grad C
     shift_max: float = math.inf  # [m]
+    morris_regularisation: float = 0.001  # eta^2 / h^2 of the Morris term (warpsph's default)
 
     @property
     def nu(self):
@@ -71,7 +72,7 @@ def rates(state: State, params: Params, v=None, x=None, drho=None):
     p = pressure(drho, P.rho0, P.K)
     acc = acceleration(x, v, state.m, rho, p, state.kind, P.mu, P.h, P.kernel, P.dim,
                        P.periodic_x, viscosity=P.viscosity, body_force=P.body_force,
-                       D=P.D, r0=P.r0, n1=P.n1, n2=P.n2)
+                       D=P.D, r0=P.r0, n1=P.n1, n2=P.n2, morris_regularisation=P.morris_regularisation)
     dr = density_rate(x, v, state.m, state.kind, P.h, P.kernel, P.dim, P.periodic_x, v_wall=state.v_wall)
     if P.density_diffusion:
         dr = dr + density_diffusion(x, drho, state.m, rho, state.kind, P.h, P.density_diffusion * P.h * P.c0,

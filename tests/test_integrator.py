@@ -19,7 +19,8 @@ def reference_params(s):
     return RS.Params(rho0=RHO0, mu=MU, K=P.bulk_modulus, h=s.h, c0=P.sound_speed, kernel=s.kernel, dim=2,
                     periodic_x=s.ch.periodic_x, body_force=s.body_force, D=s.D, r0=s.dx,
                     viscosity=s.viscosity_model, wall_mode=s.wall_mode, density_diffusion=s.density_diffusion,
-                    shifting=s.shifting, shift_max=P.numerics.shift_max_fraction * s.dx)
+                    shifting=s.shifting, shift_max=P.numerics.shift_max_fraction * s.dx,
+                     morris_regularisation=P.numerics.morris_regularisation)
 
 
 def reference_state(s):

@@ -2,7 +2,8 @@
 that script saved at revision 6631c27 (before the kernels, schemes and boundaries were
 restructured): the periodic start-up Poiseuille channel (20 across, default scheme) and the
 open (entry/exit layer) Poiseuille channel (10 across), one thread each, on full Verlet lists
-(the half-list passes sum in another order: tests/test_regression_half_lists.py).
+(the half-list passes sum in another order: tests/test_regression_half_lists.py), with
+Morris's eta^2 = 0.01 h^2, the 2D default of 6631c27 (0.001 h^2 since).
 
 Norms, over the active slots (kind != INACTIVE) of the saved run:
 
@@ -74,12 +75,12 @@ def _compare(prefix, case):
 
 
 def test_periodic_poiseuille_1000_steps():
-    _compare("poiseuille", warpsph.poiseuille(n_across=20))
+    _compare("poiseuille", warpsph.poiseuille(n_across=20, morris_regularisation=0.01))
 
 
 def test_open_poiseuille_1000_steps():
     """With the open boundaries' volume correction off (kernels/open_volume.py, after
     6631c27): it rescales the fluid's densities after every step, by at most 3e-8 here."""
-    case = poiseuille_open(n_across=10)
+    case = poiseuille_open(n_across=10, morris_regularisation=0.01)
     case.open_boundaries = dataclasses.replace(case.open_boundaries, volume_correction=False)
     _compare("open", case)

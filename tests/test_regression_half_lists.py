@@ -50,13 +50,13 @@ def _distance(got, ref, active, name):
 def _open_as_at_6631c27(precision):
     """The open case as the arrays were saved: without the open boundaries' volume correction
     (kernels/open_volume.py, after 6631c27), as in tests/test_regression.py."""
-    case = poiseuille_open(n_across=10, precision=precision)
+    case = poiseuille_open(n_across=10, precision=precision, morris_regularisation=0.01)
     case.open_boundaries = dataclasses.replace(case.open_boundaries, volume_correction=False)
     return case
 
 
 @pytest.mark.parametrize("prefix, make", [
-    ("poiseuille", lambda precision: warpsph.poiseuille(n_across=20, precision=precision)),
+    ("poiseuille", lambda precision: warpsph.poiseuille(n_across=20, precision=precision, morris_regularisation=0.01)),
     ("open", lambda precision: _open_as_at_6631c27(precision)),
 ])
 def test_half_lists_as_close_to_float64_as_6631c27(prefix, make):

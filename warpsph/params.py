@@ -23,10 +23,13 @@ DIMENSIONS = (2, 3)
 #: stays an option for flat-walled low-Re runs (benchmarks/results.md, "3D kernels")
 DEFAULT_KERNEL = {2: "gaussian", 3: "gaussian"}
 #: eta^2 / h^2 of Morris's viscous term when NumericsParams.morris_regularisation is not given:
-#: 0.01 (Morris et al. 1997) in 2D; 0.001 in 3D, where the weaker nearest-neighbour coupling of
-#: 0.01 made the steady plates' particles 0.5 % faster (Gaussian, 20 across) and the duct's flow
-#: rate 0.5 % higher (results.md, "3D kernels")
-DEFAULT_MORRIS_REGULARISATION = {2: 0.01, 3: 0.001}
+#: 0.001 in 2D and 3D. Morris et al.'s 0.01 weakens the nearest neighbours' viscous coupling by
+#: ~1.2 %, a floor that does not shrink with dx: the steady Poiseuille profile 0.70 / 0.76 % fast
+#: at 40 / 80 across, the periodic plates' flow rate +1.1 % at 30 and 40 across, the cubic-law
+#: plates +0.6 %; with 0.001 the periodic Couette/Poiseuille errors fall at second order to 40
+#: across (steady 0.254 / 0.057 %) and the plates' flow rate goes +0.9 -> +0.4 % from 20 to 30
+#: across (benchmarks/results.md, "Accuracy: Morris eta^2" and "Morris eta^2 in the fracture runs")
+DEFAULT_MORRIS_REGULARISATION = {2: 0.001, 3: 0.001}
 AXES = "xyz"
 
 #: time-step safety factors: eq. 13 (force), eq. 14 (viscous), acoustic
@@ -126,9 +129,9 @@ class NumericsParams:
     neighbour_skin: extra query radius [m] so the grid need not be rebuilt every step;
         None: 0.1 dx. The grid is rebuilt once any particle moved half of it.
     morris_regularisation: eta^2 / h^2 in Morris's 1/(r^2 + eta^2) (0.01 in Morris et al.
-        1997). It weakens the nearest-neighbour coupling by ~1.2% at h = 1.1 dx, which shows
-        as a ~0.7% too fast steady Poiseuille profile at any resolution (benchmarks/results.md);
-        None: ``DEFAULT_MORRIS_REGULARISATION[dim]`` (0.01 in 2D, 0.001 in 3D).
+        1997, which weakens the nearest-neighbour coupling by ~1.2% at h = 1.1 dx: a ~0.7% too
+        fast steady Poiseuille profile at any resolution, benchmarks/results.md);
+        None: ``DEFAULT_MORRIS_REGULARISATION[dim]`` (0.001).
     density_diffusion: delta of Molteni & Colagrossi (2009)'s density diffusion, a term
         delta h c0 lap(rho) in the continuity equation between fluid particles; 0 switches it
         off; None: the scheme's (delta_plus 0.1, the others 0).

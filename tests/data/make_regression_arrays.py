@@ -35,8 +35,8 @@ def run(case) -> dict:
 
 def main(path: str) -> None:
     arrays = {}
-    for prefix, case in (("poiseuille", warpsph.poiseuille(n_across=20)),
-                         ("open", poiseuille_open(n_across=10))):
+    for prefix, case in (("poiseuille", warpsph.poiseuille(n_across=20, morris_regularisation=0.01)),
+                         ("open", poiseuille_open(n_across=10, morris_regularisation=0.01))):
         for key, value in run(case).items():
             arrays[f"{prefix}_{key}"] = value
     np.savez_compressed(path, **arrays)

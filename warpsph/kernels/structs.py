@@ -48,7 +48,7 @@ def param_struct(scalar):
         density_diffusion: scalar  # delta h c0 of the density diffusion term; 0: none [m^2/s]
         shifting_coefficient: scalar  # A of the particle shift -A h |v| dt grad C; 0: no shifting [-]
         shift_max: scalar  # cap on one step's shift [m]
-        eta2: scalar  # eta^2 = morris_regularisation h^2 (0.01 h^2), Morris's regularisation of 1/r^2 [m^2]
+        eta2: scalar  # eta^2 = morris_regularisation h^2 (default 0.001 h^2), Morris's regularisation of 1/r^2 [m^2]
         periodic_lo: vec3  # lower corner of the periodic box [m] (read along the periodic axes only)
         period: vec3  # periodic length along each axis [m]; 0 along an axis that is not periodic
         # the options of the schemes in warpsph/schemes (Scheme.fill_params); 0 where a scheme has none
