@@ -48,6 +48,9 @@ class ParticleDomain3D:
     (particles in [box_lo, box_hi) there); box_lo/box_hi along other axes bound the particles.
     Fracture/plates also carry the wall heights and the aperture (ny, nx) at the column centres
     as used (after the contact treatment; 0 at solid columns) and the ContactReport.
+    wall_offset (N, 3) [m]: from each dummy to the nearest point of its wall (its depth along the
+    wall's normal into the fluid); zero for fluid and where no single wall is nearest (the duct's
+    edge blocks, contact columns); on rough walls the vertical offset to its column's surface.
     """
 
     name: str
@@ -67,9 +70,11 @@ class ParticleDomain3D:
     upper: np.ndarray | None = None
     aperture: np.ndarray | None = None
     contact: ContactReport | None = None
+    wall_offset: np.ndarray | None = None
 
     def __post_init__(self):
-        for f in ("positions", "kind", "volume", "layer", "part", "box_lo", "box_hi", "lower", "upper", "aperture"):
+        for f in ("positions", "kind", "volume", "layer", "part", "box_lo", "box_hi", "lower", "upper", "aperture",
+                  "wall_offset"):
             a = getattr(self, f)
             if a is not None:
                 a = np.ascontiguousarray(a)
@@ -150,13 +155,13 @@ def fracture_domain(surfaces: FractureSurfaces, dx: float, support: float, *, n_
     grid = surfaces.resampled(nx, ny)
     lo, up, solid, report = treat_contacts(grid.lower.z, grid.upper.z, (dx, dx), min_aperture, contact, name)
     n_layers = _layers(n_layers, dx, support)
-    pos, kind, vol, layer, part = _column_particles(lo, up, solid, dx, support, n_layers)
+    pos, kind, vol, layer, part, offset = _column_particles(lo, up, solid, dx, support, n_layers)
     lo_box = np.array([0.0, 0.0, pos[:, 2].min() - 0.5 * dx])
     hi_box = np.array([nx * dx, ny * dx, pos[:, 2].max() + 0.5 * dx])
     aperture = np.where(solid, 0.0, up - lo)
     return ParticleDomain3D(name, float(dx), float(support), n_layers, pos, kind, vol, layer, part,
                             ("lower surface", "upper surface", "contact"), (True, True, False), lo_box, hi_box,
-                            lo, up, aperture, report)
+                            lo, up, aperture, report, offset)
 
 
 def _support_stencil(dx, support):
@@ -201,8 +206,10 @@ def _column_particles(lo, up, solid, dx, support, n_layers):
     part = np.where(is_fluid, -1, np.where(m < 0, 0, 1)).astype(np.int32)
     part[solid.ravel()[col]] = 2
     vol = dx * dx * sc
+    offset = np.zeros_like(pos)      # vertical, to the column's own surface
+    offset[:, 2] = np.where(part == 0, lo.ravel()[col] - pos[:, 2], np.where(part == 1, up.ravel()[col] - pos[:, 2], 0.0))
     order = np.argsort(kind, kind="stable")
-    return pos[order], kind[order], vol[order], layer[order], part[order]
+    return pos[order], kind[order], vol[order], layer[order], part[order], offset[order]
 
 
 def parallel_plates_3d(aperture: float, Lx: float, Ly: float, dx: float, support: float, *,
@@ -239,13 +246,16 @@ def square_duct(width: float, height: float, length: float, dx: float, support: 
     part[(lz >= 0) & (k >= nz)] = 3
     part[(ly >= 0) & (lz >= 0)] = 4
     layer = np.maximum(np.maximum(ly, lz), 0).astype(np.int32)
+    offset = np.zeros_like(pos)      # to the one wall a dummy is behind; none for the edge blocks
+    offset[:, 1] = np.where(part == 0, -pos[:, 1], np.where(part == 1, width - pos[:, 1], 0.0))
+    offset[:, 2] = np.where(part == 2, -pos[:, 2], np.where(part == 3, height - pos[:, 2], 0.0))
     order = np.argsort(kind, kind="stable")
     box_lo = np.array([0.0, -n * dx, -n * dx])
     box_hi = np.array([length, width + n * dx, height + n * dx])
     return ParticleDomain3D(name, float(dx), float(support), n, pos[order], kind[order],
                             np.full(len(pos), dx ** 3), layer[order], part[order],
                             ("wall y=0", "wall y=width", "wall z=0", "wall z=height", "edges"),
-                            (True, False, False), box_lo, box_hi)
+                            (True, False, False), box_lo, box_hi, wall_offset=offset[order])
 
 
 def _periodic_tree(domain: ParticleDomain3D, points):

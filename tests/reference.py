@@ -164,12 +164,16 @@ def pressure(drho, rho0, K):
 
 
 def wall_velocity(x, v, kind, v_wall, h, name="gaussian", dim=2, periodic_x=None,
-                  mode="extrapolated"):
+                  mode="extrapolated", wall_offset=None, nu=None, body_force=(0.0, 0.0, 0.0)):
     """Velocities with the WALL rows replaced by the dummy-velocity model.
 
     prescribed:   v_i = v_wall,i
     extrapolated: v_i = 2 v_wall,i - vt_i, vt_i = sum_{j not wall} v_j W_ij / sum W_ij over
                   fluid/entry/exit neighbours in the support; v_wall,i if none.
+    second_order: with s_i = wall_offset_i, d = |s_i|, n = s_i / d and y_j = (x_j - x_i).n - d
+                  (weights W_ij over the same neighbours): v_i = v_wall,i - (d / <y>) (vt_i -
+                  v_wall,i) + beta d (<y^2> / <y> + d), beta = -(g - (g.n) n) / (2 nu);
+                  extrapolated where s_i = 0, v_wall,i without neighbours or with <y> <= 0.
     """
     x = np.asarray(x, dtype=np.float64)
     v = np.array(v, dtype=np.float64, copy=True)
@@ -180,9 +184,9 @@ def wall_velocity(x, v, kind, v_wall, h, name="gaussian", dim=2, periodic_x=None
     if mode == "prescribed":
         v[wall] = v_wall[wall]
         return v
-    if mode != "extrapolated":
+    if mode not in ("extrapolated", "second_order"):
         raise ValueError(f"unknown wall mode {mode!r}")
-    _, r = pair_vectors(x, periodic_x)
+    xij, r = pair_vectors(x, periodic_x)
     w = kernel_w(r, h, name, dim)
     src = (kind != WALL) & (kind != INACTIVE)
     w = w * src[None, :]
@@ -192,6 +196,20 @@ def wall_velocity(x, v, kind, v_wall, h, name="gaussian", dim=2, periodic_x=None
     vt = np.zeros_like(v)
     vt[has] = num[has] / den[has][:, None]
     new = np.where(has[:, None], 2.0 * v_wall - vt, v_wall)
+    if mode == "second_order":
+        g = np.asarray(body_force, dtype=np.float64)
+        for i in np.flatnonzero(wall):
+            d = np.linalg.norm(wall_offset[i])
+            if d == 0.0:
+                continue
+            normal = wall_offset[i] / d
+            y = -(xij[i] @ normal) - d          # x_ij = x_i - x_j
+            y_sum, y2_sum = (w[i] * y).sum(), (w[i] * y * y).sum()
+            if not (den[i] > 0.0 and y_sum > 0.0):
+                new[i] = v_wall[i]
+                continue
+            beta = -(g - (g @ normal) * normal) / (2.0 * nu)
+            new[i] = v_wall[i] - (d * den[i] / y_sum) * (vt[i] - v_wall[i]) + beta * d * (y2_sum / y_sum + d)
     v[wall] = new[wall]
     return v
 

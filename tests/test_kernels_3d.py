@@ -51,6 +51,11 @@ class Slab:
         self.v0 = V_SCALE * rng.uniform(-1, 1, (n, 3))
         self.v_wall = np.zeros((n, 3))
         self.v_wall[(kind == WALL) & (x[:, 2] > N_FLUID * DX), 0] = V_SCALE  # a moving upper wall
+        # each dummy's offset to its plate (the second-order model reads it); every 7th left
+        # without one, so that the model's fall-back to Adami's extrapolation is covered too
+        self.wall_offset = np.zeros((n, 3))
+        self.wall_offset[:, 2] = np.where(x[:, 2] < 0, -x[:, 2], N_FLUID * DX - x[:, 2])
+        self.wall_offset[(kind != WALL) | (np.arange(n) % 7 == 0)] = 0.0
         self.drho0 = 1e-2 * rng.uniform(-1, 1, n)
         self.kind, self.n, self.h, self.kernel = kind, n, numerics.smoothing_length, kernel
         self.m = RHO0 * DX**3 * np.ones(n)
@@ -58,7 +63,7 @@ class Slab:
         self.viscosity_model, self.wall_mode = viscosity_model, wall_velocity
         self.box = ((0.0, L), (0.0, L), None)
         particles = builder.ParticleArrays(position=x, kind=kind, volume=DX**3, velocity=self.v0,
-                                           wall_velocity=self.v_wall)
+                                           wall_velocity=self.v_wall, wall_offset=self.wall_offset)
         scales = FlowScales(velocity=V_SCALE, length=N_FLUID * DX, body_force=2e-4)
         self.params = resolve(FluidParams(density=RHO0, viscosity=MU), numerics, scales, body_force=BODY_FORCE,
                               periodic=self.box)
@@ -84,7 +89,8 @@ class Slab:
     def reference(self, x):
         pk = dict(h=self.h, name=self.kernel, dim=3, periodic_x=self.box)
         drho = self.drho0
-        v = R.wall_velocity(x, self.v0, self.kind, self.v_wall, mode=self.wall_mode, **pk)
+        v = R.wall_velocity(x, self.v0, self.kind, self.v_wall, mode=self.wall_mode, wall_offset=self.wall_offset,
+                            nu=MU / RHO0, body_force=BODY_FORCE, **pk)
         rho = RHO0 + drho
         p = R.pressure(drho, RHO0, self.params.bulk_modulus)
         eps = R.strain_rate(x, v, self.m, rho, self.kind, **pk)
@@ -129,6 +135,25 @@ def test_morris_extrapolated(kernel, pair_lists):
     assert np.max(np.abs(got["accel"][fluid, 2])) > 0
     lattice = {"gaussian": 4 / 3 * np.pi * 3.3**3, "wendland_c2": 4 / 3 * np.pi * 2.2**3}[kernel]
     assert got["interactions"][fluid].mean() == pytest.approx(lattice, rel=0.15)
+
+
+@pytest.mark.parametrize("pair_lists", ["full", "half"])
+def test_morris_second_order_walls(pair_lists):
+    """The second-order dummy velocities (kernels/wall_velocity.py) and the rates they give,
+    against the numpy reference; the body force has components along and across the plates."""
+    s = slab("gaussian", "morris", "second_order", pair_lists=pair_lists)
+    got = s.run()
+    ref = s.reference(got["x"])
+    wall = s.kind == WALL
+    assert rel_err(got["v"][wall], ref["v"][wall]) < TOL64
+    fluid = s.kind == FLUID
+    assert rel_err(got["accel"][fluid], ref["accel"][fluid]) < TOL64
+    # not vacuous: the offsets change the dummies against Adami's (and the fall-back rows match it)
+    adami = R.wall_velocity(got["x"], s.v0, s.kind, s.v_wall, h=s.h, name="gaussian", dim=3, periodic_x=s.box)
+    has = wall & (np.linalg.norm(s.wall_offset, axis=1) > 0) & (np.abs(adami - s.v_wall).max(axis=1) > 0)
+    assert np.abs(got["v"][has] - adami[has]).max() > 0.1 * V_SCALE
+    none = wall & (np.linalg.norm(s.wall_offset, axis=1) == 0)
+    assert none.any() and rel_err(got["v"][none], adami[none]) < TOL64
 
 
 @pytest.mark.parametrize("kernel", ["gaussian", "wendland_c2"])

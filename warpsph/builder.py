@@ -20,6 +20,8 @@ class ParticleArrays:
     position: (N, 2) or (N, 3) [m]; kind: (N,) ParticleKind values; volume: (N,) [m^2 in 2D];
     velocity: (N, 3) initial velocity [m/s] or None (rest);
     wall_velocity: (N, 3) prescribed velocity [m/s] (walls: plate velocity; entry: inflow) or None.
+    wall_offset: (N, 3) from each wall dummy to the nearest point of its wall [m] or None (zero:
+        not known; the "second_order" dummy-velocity model needs it, ``kernels/wall_velocity.py``).
     """
 
     position: np.ndarray
@@ -27,6 +29,7 @@ class ParticleArrays:
     volume: np.ndarray
     velocity: np.ndarray | None = None
     wall_velocity: np.ndarray | None = None
+    wall_offset: np.ndarray | None = None
 
     def __post_init__(self):
         pos = np.asarray(self.position, dtype=np.float64)
@@ -40,7 +43,8 @@ class ParticleArrays:
         self.volume = np.broadcast_to(np.asarray(self.volume, dtype=np.float64), (n,)).copy()
         self.velocity = _vec3(self.velocity, n, "velocity")
         self.wall_velocity = _vec3(self.wall_velocity, n, "wall_velocity")
-        for name in ("position", "volume", "velocity", "wall_velocity"):
+        self.wall_offset = _vec3(self.wall_offset, n, "wall_offset")
+        for name in ("position", "volume", "velocity", "wall_velocity", "wall_offset"):
             bad = ~np.isfinite(getattr(self, name)).reshape(n, -1).all(axis=1)
             if bad.any():
                 i = int(np.flatnonzero(bad)[0])
@@ -98,6 +102,7 @@ def build(
     rho0 = params.fluid.density
     fill(model.mass, rho0 * particles.volume, 0.0)
     fill(model.wall_velocity, particles.wall_velocity, 0.0)
+    fill(model.wall_offset, np.where(walls[:, None], particles.wall_offset, 0.0), 0.0)
     fill(state.x, particles.position, 0.0)
     fill(state.v, velocity, 0.0)
     fill(state.kind, particles.kind, INACTIVE)

@@ -18,11 +18,11 @@ from .errors import ParameterError
 
 #: bytes of one scalar in each precision
 SCALAR_BYTES = {"fp32": 4, "fp64": 8}
-#: per-slot arrays: vec3 fields (state x, v, x_saved, v_saved; model wall_velocity; solver accel,
+#: per-slot arrays: vec3 fields (state x, v, x_saved, v_saved; model wall_velocity, wall_offset; solver accel,
 #: concentration_gradient, x_at_build), scalar fields (state drho, pressure, drho_saved; model
 #: mass; solver drho_rate), the dim x dim strain, and the int fields (kind, neighbour count: 4 bytes;
 #: interactions: 8 bytes; the hash grid's point ids and cells: 8 bytes)
-VEC3_FIELDS = 8
+VEC3_FIELDS = 9
 SCALAR_FIELDS = 5
 INT_BYTES = 4 + 4 + 8 + 8
 #: fraction of this machine's memory a run may plan to use (the host also holds the builder's

@@ -341,6 +341,7 @@ class Solver:
         arrays = {f"state.{k}": v for k, v in self.state.to_arrays().items()}
         arrays["model.mass"] = self.model.mass.numpy().copy()
         arrays["model.wall_velocity"] = self.model.wall_velocity.numpy().copy()
+        arrays["model.wall_offset"] = self.model.wall_offset.numpy().copy()
         arrays["solver.x_at_build"] = self.x_at_build.numpy().copy()
         arrays["solver.reductions"] = self.reductions.numpy().copy()
         boundaries = {}
@@ -372,6 +373,8 @@ class Solver:
         self.state.load_arrays({k[len("state."):]: v for k, v in arrays.items() if k.startswith("state.")})
         put(self.model.mass, arrays["model.mass"])
         put(self.model.wall_velocity, arrays["model.wall_velocity"])
+        if "model.wall_offset" in arrays:  # checkpoints written before the field existed: the case's own
+            put(self.model.wall_offset, arrays["model.wall_offset"])
         for b in self.boundaries:
             prefix = f"boundary.{b.name}."
             b.restore_state({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)}, saved[b.name])

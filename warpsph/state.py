@@ -22,6 +22,9 @@ class Model:
     mass: (capacity,) particle mass [kg] (2D: per unit depth, rho0 * area).
     wall_velocity: (capacity,) vec3 prescribed velocity [m/s]: the plate velocity of a wall
         dummy (zero for a fixed wall), the inflow velocity of an entry particle.
+    wall_offset: (capacity,) vec3 from a wall dummy to the nearest point of its wall [m] (the
+        wall normal times the dummy's depth; zero where the geometry does not give it), read by
+        the "second_order" dummy-velocity model (``kernels/wall_velocity.py``).
     """
 
     capacity: int
@@ -30,6 +33,7 @@ class Model:
     device: str
     mass: wp.array
     wall_velocity: wp.array
+    wall_offset: wp.array
 
     @property
     def scalar(self):
@@ -97,6 +101,7 @@ def particle_struct(model: Model, state: State):
         setattr(p, name, getattr(state, name))
     p.mass = model.mass
     p.wall_velocity = model.wall_velocity
+    p.wall_offset = model.wall_offset
     return p
 
 
@@ -108,7 +113,8 @@ def allocate(capacity: int, dim: int, precision: str, device: str) -> tuple[Mode
     def zeros(dtype):
         return wp.zeros(capacity, dtype=dtype, device=device)
 
-    model = Model(capacity, dim, precision, device, mass=zeros(scalar), wall_velocity=zeros(vec3))
+    model = Model(capacity, dim, precision, device, mass=zeros(scalar), wall_velocity=zeros(vec3),
+                  wall_offset=zeros(vec3))
     kind = wp.full(capacity, INACTIVE, dtype=wp.int32, device=device)
     state = State(
         x=zeros(vec3),

@@ -56,7 +56,7 @@ def case_from_domain3d(domain, params, name: str, info: dict, wall_velocity=None
     """
     kind = np.where(domain.kind == geometry.FLUID, FLUID, WALL)
     particles = ParticleArrays(position=domain.positions, kind=kind, volume=domain.volume, velocity=velocity,
-                               wall_velocity=wall_velocity)
+                               wall_velocity=wall_velocity, wall_offset=domain.wall_offset)
     margin = (domain.n_layers + 2) * domain.dx
     extent = (domain.box_lo - margin, domain.box_hi + margin)
     points, coordinate = (None, None) if probe is None else probe
@@ -163,6 +163,24 @@ def duct_centre_velocity(width: float, height: float, body_force: float, nu: flo
     sign = np.where(((n - 1) // 2) % 2 == 0, 1.0, -1.0)
     series = np.sum(sign / (n**3 * np.cosh(np.minimum(n * np.pi * b / (2.0 * a), 700.0))))
     return body_force * a * a / (2.0 * nu) * (1.0 - 32.0 / np.pi**3 * series)
+
+
+def duct_velocity(y, z, width: float, height: float, body_force: float, nu: float, terms: int = 100) -> np.ndarray:
+    """Steady velocity u_x(y, z) [m/s] in the duct 0 < y < width, 0 < z < height (the series of
+    :func:`duct_centre_velocity`, centred: s = y - W/2, t = z - H/2, a = W/2, b = H/2):
+    u = (F / (2 nu)) (a^2 - s^2) - (16 F a^2 / (nu pi^3)) sum_{n odd} (-1)^((n-1)/2)
+    cosh(n pi t / (2a)) cos(n pi s / (2a)) / (n^3 cosh(n pi b / (2a)))."""
+    a, b = 0.5 * width, 0.5 * height
+    s = np.asarray(y, dtype=np.float64) - a
+    t = np.asarray(z, dtype=np.float64) - b
+    u = body_force / (2.0 * nu) * (a * a - s * s)
+    for m in range(terms):
+        n = 2 * m + 1
+        k = n * np.pi / (2.0 * a)
+        # cosh(k t) / cosh(k b) = exp(k (|t| - b)) (1 + exp(-2 k |t|)) / (1 + exp(-2 k b)), no overflow
+        ratio = np.exp(k * (np.abs(t) - b)) * (1.0 + np.exp(-2.0 * k * np.abs(t))) / (1.0 + np.exp(-2.0 * k * b))
+        u = u - (-1) ** m * 16.0 * body_force * a * a / (nu * np.pi**3 * n**3) * ratio * np.cos(k * s)
+    return u
 
 
 def duct(n_across: int = 20, width: float = 1.0e-3, height: float | None = None, length: float | None = None,

@@ -77,6 +77,7 @@ def particle_struct(scalar, dim: int):
         kind: wp.array(dtype=wp.int32)  # ParticleKind
         mass: wp.array(dtype=scalar)  # [kg] (2D: per unit depth)
         wall_velocity: wp.array(dtype=vec3)  # prescribed velocity of dummies / entry particles [m/s]
+        wall_offset: wp.array(dtype=vec3)  # dummy -> nearest point of its wall [m]; 0: not known (Model)
         strain: wp.array(dtype=matd)  # strain rate of eq. 10 [1/s] (the paper's viscous term)
         x_saved: wp.array(dtype=vec3)  # the predictor's copies of step n
         v_saved: wp.array(dtype=vec3)

@@ -65,6 +65,9 @@ HALF_LIST_TERMS = ("morris",)
 WALL_MODELS: dict[str, Callable] = {
     "extrapolated": lambda ctx: [wall_velocity.record(ctx)],  # Adami, Hu & Adams (2012)
     "prescribed": lambda ctx: [],  # the dummies keep their wall's velocity
+    # Adami's extrapolation continued to second order through the wall (needs the geometry's
+    # wall offsets, ``ParticleArrays.wall_offset``; docs/physics.md, the square duct)
+    "second_order": lambda ctx: [wall_velocity.record_second_order(ctx)],
 }
 
 
