@@ -16,7 +16,7 @@ from warpsph import cli
 from warpsph.analysis.validation import validate_channel
 from warpsph.cases import (duct, extruded_varying_aperture, poiseuille_3d, rough_fracture,
                            varying_aperture_columns)
-from warpsph.cases.three_d import duct_centre_velocity, duct_flow_rate
+from warpsph.cases.three_d import duct_centre_velocity, duct_flow_rate, duct_velocity
 from warpsph.kinds import FLUID, WALL
 
 NU = 1.0e-6
@@ -58,6 +58,29 @@ def test_duct_series_limits():
     assert duct_flow_rate(2 * a, 2 * b, 1.0, NU) == pytest.approx(plates * (1 - 0.630 * a / b), rel=1e-4)
     assert duct_flow_rate(1e-3, 1e-3, 1.0, NU) * NU / 1e-12 == pytest.approx(0.035144, rel=1e-4)
     assert duct_centre_velocity(1e-3, 1e-3, 1.0, NU) * NU / 1e-6 == pytest.approx(0.073671, rel=1e-4)
+
+
+@pytest.mark.parametrize("width, height", [(1.0e-3, 1.0e-3), (1.0e-3, 0.4e-3)])
+def test_duct_velocity_field(width, height):
+    """The velocity series: zero on the four walls, the axis value of duct_centre_velocity, and
+    its midpoint-rule integral over the section converges (second order) to duct_flow_rate.
+    On the walls z = 0, H the terms fall as 1/n^3 only: 100 terms leave ~1e-6 of the axis value."""
+    F = 1.0e-3
+    tol = 1e-5
+    y = np.linspace(0.0, width, 41)
+    assert np.abs(duct_velocity(y, 0.0 * y, width, height, F, NU)).max() < tol * duct_centre_velocity(width, height, F, NU)
+    assert np.abs(duct_velocity(y, height + 0.0 * y, width, height, F, NU)).max() < tol * duct_centre_velocity(
+        width, height, F, NU)
+    z = np.linspace(0.0, height, 41)
+    assert np.abs(duct_velocity(0.0 * z, z, width, height, F, NU)).max() < tol * duct_centre_velocity(width, height, F, NU)
+    assert duct_velocity(width / 2, height / 2, width, height, F, NU) == pytest.approx(
+        duct_centre_velocity(width, height, F, NU), rel=1e-9)
+    errors = []
+    for n in (40, 80):
+        yc, zc = np.meshgrid((np.arange(n) + 0.5) * width / n, (np.arange(n) + 0.5) * height / n)
+        q = duct_velocity(yc, zc, width, height, F, NU).sum() * width * height / n**2
+        errors.append(q / duct_flow_rate(width, height, F, NU) - 1.0)
+    assert 0 < errors[1] < errors[0] and errors[0] / errors[1] == pytest.approx(4.0, rel=0.05)
 
 
 # ---------------------------------------------------------------------------- validations

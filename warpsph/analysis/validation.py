@@ -2,7 +2,9 @@
 
 ``validate_channel`` runs a case, samples the velocity profile on the line x = 0.5 mm at the
 paper's times (0.0225, 0.045, 0.1125 s) and at steady state, and compares it with Morris et
-al. (1997)'s series. The result is a plain dict (the CLI's ``--json``), written as the run
+al. (1997)'s series; beside it, the fluid particles' own velocities against the series at
+their positions (``l2_rel_error_particles``: the sampled profile is the kernel-smoothed field,
+whose smoothing can offset an error of the particles, docs/physics.md, "The square duct"). The result is a plain dict (the CLI's ``--json``), written as the run
 goes so that it is valid JSON even if the run stops early.
 """
 
@@ -18,6 +20,7 @@ import numpy as np
 from .. import exact
 from ..cases import CASES
 from ..errors import ParameterError
+from ..kinds import FLUID
 from ..io.files import write_json_atomic
 from ..simulation import Simulation
 
@@ -42,6 +45,14 @@ def relative_errors(u_sph: np.ndarray, u_exact: np.ndarray) -> tuple[float, floa
     diff = np.asarray(u_sph) - np.asarray(u_exact)
     return (float(np.linalg.norm(diff) / np.linalg.norm(u_exact)),
             float(np.abs(diff).max() / np.abs(u_exact).max()))
+
+
+def particle_errors(sim, case, t_exact: float) -> tuple[float, float]:
+    """``relative_errors`` of the fluid particles' u_x against the series at their coordinate
+    across the gap (y in 2D, z in 3D)."""
+    fluid = sim.state.kind.numpy() == FLUID
+    across = sim.state.x.numpy()[fluid, 2 if case.params.numerics.dim == 3 else 1].astype(np.float64)
+    return relative_errors(sim.state.v.numpy()[fluid, 0].astype(np.float64), case.exact(across, t_exact))
 
 
 def sample_times(case_name: str, case, end_time: float | None) -> list[tuple[str, float, float]]:
@@ -117,10 +128,13 @@ def validate_channel(
                 y, u = sim.profile()
                 u_exact = case.exact(y, t_exact)
                 l2, linf = relative_errors(u, u_exact)
+                l2_particles, linf_particles = particle_errors(sim, case, t_exact)
                 y_curve = np.linspace(0.0, case.info["gap"], 101)  # the analytic curve wall to wall, for plots
                 result["profiles"].append({"t": t_run, "label": label, "t_exact": None if math.isinf(t_exact) else t_exact,
                                            "y": y.tolist(), "u_sph": u.tolist(), "u_exact": u_exact.tolist(),
                                            "l2_rel_error": l2, "linf_rel_error": linf,
+                                           "l2_rel_error_particles": l2_particles,
+                                           "linf_rel_error_particles": linf_particles,
                                            "y_curve": y_curve.tolist(), "u_exact_curve": case.exact(y_curve, t_exact).tolist()})
                 extra = ""
                 if monitor is not None:
