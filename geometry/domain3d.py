@@ -49,8 +49,9 @@ class ParticleDomain3D:
     Fracture/plates also carry the wall heights and the aperture (ny, nx) at the column centres
     as used (after the contact treatment; 0 at solid columns) and the ContactReport.
     wall_offset (N, 3) [m]: from each dummy to the nearest point of its wall (its depth along the
-    wall's normal into the fluid); zero for fluid and where no single wall is nearest (the duct's
-    edge blocks, contact columns); on rough walls the vertical offset to its column's surface.
+    wall's normal into the fluid) where the walls are planes: the duct (zero in its edge blocks,
+    behind two walls) and flat plates; None for rough walls, where the offset along the vertical
+    is not the normal one (the second-order dummy model blew up on them, docs/physics.md).
     """
 
     name: str
@@ -159,9 +160,10 @@ def fracture_domain(surfaces: FractureSurfaces, dx: float, support: float, *, n_
     lo_box = np.array([0.0, 0.0, pos[:, 2].min() - 0.5 * dx])
     hi_box = np.array([nx * dx, ny * dx, pos[:, 2].max() + 0.5 * dx])
     aperture = np.where(solid, 0.0, up - lo)
+    flat = not solid.any() and np.ptp(lo) == 0.0 and np.ptp(up) == 0.0
     return ParticleDomain3D(name, float(dx), float(support), n_layers, pos, kind, vol, layer, part,
                             ("lower surface", "upper surface", "contact"), (True, True, False), lo_box, hi_box,
-                            lo, up, aperture, report, offset)
+                            lo, up, aperture, report, offset if flat else None)
 
 
 def _support_stencil(dx, support):
@@ -206,7 +208,7 @@ def _column_particles(lo, up, solid, dx, support, n_layers):
     part = np.where(is_fluid, -1, np.where(m < 0, 0, 1)).astype(np.int32)
     part[solid.ravel()[col]] = 2
     vol = dx * dx * sc
-    offset = np.zeros_like(pos)      # vertical, to the column's own surface
+    offset = np.zeros_like(pos)      # vertical, to the column's own surface (the normal one on flat walls)
     offset[:, 2] = np.where(part == 0, lo.ravel()[col] - pos[:, 2], np.where(part == 1, up.ravel()[col] - pos[:, 2], 0.0))
     order = np.argsort(kind, kind="stable")
     return pos[order], kind[order], vol[order], layer[order], part[order], offset[order]

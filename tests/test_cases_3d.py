@@ -14,10 +14,13 @@ from scipy.sparse.linalg import spsolve
 
 from warpsph import cli
 from warpsph.analysis.validation import validate_channel
+from warpsph.analysis.validation_3d import validate_duct
 from warpsph.cases import (duct, extruded_varying_aperture, poiseuille_3d, rough_fracture,
                            varying_aperture_columns)
 from warpsph.cases.three_d import duct_centre_velocity, duct_flow_rate, duct_velocity
+from warpsph.errors import ParameterError
 from warpsph.kinds import FLUID, WALL
+from warpsph.simulation import Simulation
 
 NU = 1.0e-6
 
@@ -101,10 +104,11 @@ def test_plates_3d_at_10_across(name, tmp_path):
 
 
 def test_duct_at_8_across(tmp_path, capsys):
-    """`warpsph validate duct`: the JSON keys, a steady flow rate within 15 % of the series at 8
-    across (measured +10.6 %, the dummies' slip at this resolution; 16-32 across in
-    benchmarks/results.md), and corners without gaps or double layers (one kernel sum at every
-    fluid particle, 0.9995 as on the full lattice; nearest spacing dx)."""
+    """`warpsph validate duct` (second-order dummies): the JSON keys, a steady flow rate within 4 %
+    of the series at 8 across (measured +2.27 %, of which +1.85 % is the particles' midpoint
+    quadrature of the exact field; 16-20 across in benchmarks/results.md), and corners without
+    gaps or double layers (one kernel sum at every fluid particle, 0.9995 as on the full lattice;
+    nearest spacing dx)."""
     path = tmp_path / "duct.json"
     rc = cli.main(["validate", "duct", "--across", "8", "--json", str(path), "--quiet"])
     data = json.loads(path.read_text())
@@ -112,12 +116,32 @@ def test_duct_at_8_across(tmp_path, capsys):
                 "body_force", "kinematic_viscosity", "flow_rate_sph", "flow_rate_exact", "rel_error"):
         assert key in data, key
     assert data["case"] == "duct" and data["steady"]
-    assert abs(data["rel_error"]) < 0.15 and rc == 1  # the 1 % target is for 16-20 across
+    assert data["wall_velocity"] == "second_order"
+    assert abs(data["rel_error"]) < 0.04 and rc == 1  # the 1 % target is for 16-20 across
+    assert data["rel_error_quadrature"] == pytest.approx(0.0185, abs=0.002)
+    assert abs(data["wall_slip"]) < 0.01
     c = data["corners"]
     assert c["kernel_sum_max"] - c["kernel_sum_min"] < 1e-5 and c["nearest_spacing_min_dx"] == pytest.approx(1.0)
     assert c["kernel_sum_min"] == pytest.approx(0.9995, abs=2e-4)
     assert data["centre_velocity_sph"] == pytest.approx(1e-4, rel=0.1)
     assert "Q_sph" in capsys.readouterr().out
+
+
+def test_duct_slip_of_adami_dummies_at_8_across():
+    """Adami et al.'s dummies let the whole section slide: +4.7 % of u_axis on the first layer
+    and +10.6 % on Q at 8 across (a second-order error, ~0.2 F dx^2 / nu), which the
+    second-order model takes to +0.5 % (test_duct_at_8_across); the quadrature's bias is the same."""
+    r = validate_duct(n_across=8, wall_velocity="extrapolated", log=None)
+    assert r["steady"] and r["wall_velocity"] == "extrapolated"
+    assert 0.03 < r["wall_slip"] < 0.07 and 0.08 < r["rel_error"] < 0.13
+    assert r["rel_error_quadrature"] == pytest.approx(0.0185, abs=0.002)
+
+
+def test_second_order_dummies_need_planar_walls():
+    """A rough fracture's geometry gives no wall offsets: the model is refused in one line."""
+    with pytest.raises(ParameterError, match="wall_velocity = 'second_order' needs the dummies' offsets"):
+        Simulation(rough_fracture(n_across=4, mean_aperture=1e-4, length=0.4e-3, relative_std=0.1, seed=1,
+                                  surface_cells=32, body_force=1e-3, wall_velocity="second_order"))
 
 
 # ---------------------------------------------------------------------------- geometry of the cases

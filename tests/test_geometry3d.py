@@ -78,6 +78,26 @@ def test_square_duct_corners_are_filled_once():
     assert kernel_sum(_without(d, edges)).min() < 0.99
 
 
+def test_wall_offsets_reach_the_planes():
+    """Each single-wall dummy's offset lands on its wall plane along the normal, into the fluid;
+    the duct's edge blocks and every fluid particle have none; rough walls give none at all."""
+    w, h = 12 * DX, 10 * DX
+    d = square_duct(w, h, 7 * DX, DX, SUPPORT)
+    foot = d.positions + d.wall_offset
+    for part, axis, plane in ((0, 1, 0.0), (1, 1, w), (2, 2, 0.0), (3, 2, h)):
+        sel = d.part == part
+        np.testing.assert_allclose(foot[sel, axis], plane, atol=1e-15)
+        np.testing.assert_allclose(np.abs(d.wall_offset[sel, axis]), (d.layer[sel] + 0.5) * DX, rtol=1e-12)
+        assert np.count_nonzero(d.wall_offset[sel]) == sel.sum()  # one component each
+    assert not d.wall_offset[(d.part == d.parts.index("edges")) | (d.kind == FLUID)].any()
+    plates = parallel_plates_3d(20 * DX, 8 * DX, 8 * DX, DX, SUPPORT)
+    walls = plates.kind == WALL
+    top = plates.part == 1
+    np.testing.assert_allclose((plates.positions + plates.wall_offset)[walls, 2], np.where(top[walls], 20 * DX, 0.0),
+                               atol=1e-15)
+    assert fracture_domain(_rough(0.1), DX, SUPPORT).wall_offset is None
+
+
 def _rough(rel=0.2, seed=1, n=40, e0=16 * DX, lam=None):
     L = n * DX
     return rough_fracture(n, n, L, L, hurst=0.8, mean_aperture=e0, relative_std=rel,

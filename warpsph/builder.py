@@ -85,6 +85,11 @@ def build(
     if capacity < n:
         raise ParameterError(f"capacity {capacity} is smaller than the {n} initial particles")
     numerics = params.numerics
+    walls = particles.kind == int(ParticleKind.WALL)
+    if numerics.wall_velocity == "second_order" and walls.any() and not particles.wall_offset[walls].any():
+        raise ParameterError("numerics.wall_velocity = 'second_order' needs the dummies' offsets to their walls "
+                             "(ParticleArrays.wall_offset), which this case's geometry does not give (planar walls "
+                             "only: the duct and the 3D plates); use 'extrapolated'")
     model, state = allocate(capacity, numerics.dim, numerics.precision, device)
     np_scalar = np.float32 if numerics.precision == "fp32" else np.float64
 
@@ -97,7 +102,6 @@ def build(
 
     # dummies start at their prescribed velocity (the extrapolated model overwrites it per stage)
     velocity = particles.velocity.copy()
-    walls = particles.kind == int(ParticleKind.WALL)
     velocity[walls] = particles.wall_velocity[walls]
     rho0 = params.fluid.density
     fill(model.mass, rho0 * particles.volume, 0.0)

@@ -58,7 +58,7 @@ def _case(point: dict, start: dict | None):
     p = {**DEFAULTS, **point}
     kwargs = {k: p[k] for k in ("n_across", "mean_aperture", "relative_std", "hurst", "length", "seed",
                                 "surface_cells")}
-    for key in ("mismatch_wavelength", "cutoff_wavelength", "kernel", "h_factor", "density_diffusion"):
+    for key in ("mismatch_wavelength", "cutoff_wavelength", "kernel", "h_factor", "density_diffusion", "wall_velocity"):
         if p.get(key) is not None:
             kwargs[key] = p[key]
     if start is None:

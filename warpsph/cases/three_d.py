@@ -161,7 +161,8 @@ def duct_centre_velocity(width: float, height: float, body_force: float, nu: flo
     a, b = 0.5 * min(width, height), 0.5 * max(width, height)
     n = np.arange(1, 2 * terms, 2, dtype=np.float64)
     sign = np.where(((n - 1) // 2) % 2 == 0, 1.0, -1.0)
-    series = np.sum(sign / (n**3 * np.cosh(np.minimum(n * np.pi * b / (2.0 * a), 700.0))))
+    x = n * np.pi * b / (2.0 * a)
+    series = np.sum(sign * 2.0 * np.exp(-x) / (n**3 * (1.0 + np.exp(-2.0 * x))))  # 1 / cosh(x), no overflow
     return body_force * a * a / (2.0 * nu) * (1.0 - 32.0 / np.pi**3 * series)
 
 
