@@ -115,8 +115,9 @@ class NumericsParams:
     kernel: "gaussian" (eq. 11), "cubic_spline" or "wendland_c2"; None: ``DEFAULT_KERNEL[dim]``
         (the Gaussian in 2D; the 3D choice is measured in benchmarks/results.md, "3D kernels").
     viscosity_model: "morris" or "strain" (the paper's eqs. 9-10); None: the scheme's.
-    wall_velocity: "extrapolated" (Adami et al. 2012) or "prescribed" (the paper's); None: the
-        scheme's.
+    wall_velocity: "extrapolated" (Adami et al. 2012), "prescribed" (the paper's) or
+        "second_order" (Adami's continued through the wall with the body-force curvature; needs
+        the geometry's wall offsets: the 3D duct and plates, docs/physics.md); None: the scheme's.
     precision: "fp32" (default) or "fp64".
     dim: 2 or 3 (positions and velocities are always 3-vectors; z = 0 in 2D).
     fixed_dt: force this step [s] (a warning says which limit it breaks); None: adaptive.
