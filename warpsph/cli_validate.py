@@ -80,8 +80,9 @@ def _parallel_plate_runner(args):
         threads=args.threads, estimate_only=args.estimate_only, scheme=args.scheme)
 
 
-def register(name: str, runner, formatter, passed, help: str, add_options=None) -> None:
-    VALIDATIONS[name] = (runner, formatter, passed, help, add_options)
+def register(name: str, runner, formatter, passed, help: str, add_options=None, target: str | None = None) -> None:
+    """``target``: what ``passed`` checks, for the line a missed target prints (default the L2's)."""
+    VALIDATIONS[name] = (runner, formatter, passed, help, add_options, target)
 
 
 def _register_builtin() -> None:
@@ -102,7 +103,7 @@ def add_commands(sub) -> None:
     _register_builtin()
     p = sub.add_parser("validate", help="run a validation case against its analytic solution")
     cases = p.add_subparsers(dest="case", required=True)
-    for name, (_, _, _, help_text, add_options) in VALIDATIONS.items():
+    for name, (_, _, _, help_text, add_options, _) in VALIDATIONS.items():
         cp = cases.add_parser(name, help=help_text)
         add_common_options(cp)
         if add_options is not None:
@@ -111,7 +112,7 @@ def add_commands(sub) -> None:
 
 
 def _run_validation(args) -> int:
-    runner, formatter, passed, _, _ = VALIDATIONS[args.case]
+    runner, formatter, passed, _, _, target = VALIDATIONS[args.case]
     if args.end_time is not None and not (args.end_time > 0 and math.isfinite(args.end_time)):
         raise ParameterError(f"--end-time must be positive, got {args.end_time!r}")
     result = runner(args)
@@ -120,7 +121,7 @@ def _run_validation(args) -> int:
         _plot(args, result)
     ok = passed(result)
     if not ok:
-        print(f"target missed (L2 <= {L2_TARGET:.0%} at every time)")
+        print(f"target missed ({target or f'L2 <= {L2_TARGET:.0%} at every time'})")
     return 0 if ok else 1
 
 

@@ -202,4 +202,5 @@ def register(register_validation) -> None:
     """Add ``duct`` to the command line's validations (``cli_validate.register``)."""
     register_validation("duct", _duct_runner, format_duct, duct_passed,
                         "3D steady flow in a square duct periodic along x against the exact series for the flow rate "
-                        "(White); corner treatment of the wall blocks checked", _duct_options)
+                        "(White); corner treatment of the wall blocks checked", _duct_options,
+                        target=f"|Q_sph / Q_exact - 1| <= {DUCT_TARGET:.0%}, steady")
