@@ -1,0 +1,90 @@
+"""The varying-aperture fracture with its ports (the paper's open 3 mm domain, eq. 17) against
+the finite-element reference of one periodic wavelength: the rows of a `warpsph study` of
+`examples/studies/fig6_varying_aperture.toml` (or a copy with another dx / axes) beside the
+FEM's V / V_cubic at the same (a, Re).
+
+    warpsph study examples/studies/fig6_varying_aperture.toml --out runs/fig6
+    python benchmarks/open_vs_fem.py runs/fig6/results.json --title "..."   # appends to results.md
+
+What differs from the periodic comparison (benchmarks/wavy_periodic.py) is the scheme's ports:
+the open domain is three wavelengths between two p = 0 ports, so the entry and exit lengths
+are in it; the FEM is the fully developed periodic flow. A row is usable when it is steady,
+its sections agree and its fluid mass is constant (the columns beside the error).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent))  # this checkout's warpsph, not an installed one
+
+from common import append_results  # noqa: E402
+from wavy_periodic import FEM_DEFAULT, fem_lookup  # noqa: E402
+
+
+def _num(value):
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return None
+
+
+def compare(rows: list[dict], fem: dict) -> list[dict]:
+    """One dict per study row: a, Re, the SPH ratio, the FEM's and the relative error."""
+    out = []
+    for r in rows:
+        a, re, ratio = _num(r.get("case.a")), _num(r.get("re")), _num(r.get("v_ratio"))
+        ref = fem.get((round(a * 1e6), round(re, 6))) if a is not None and re is not None else None
+        out.append({"a": a, "re": re, "dx": _num(r.get("case.dx", r.get("dx"))), "v_ratio": ratio, "fem": ref,
+                    "error": (ratio / ref - 1.0) if ratio is not None and ref else None,
+                    "re_sph": _num(r.get("re_sph")), "steady": r.get("steady"),
+                    "section_spread": _num(r.get("section_spread")), "fluid_change": _num(r.get("fluid_change")),
+                    "ports": (_num(r.get("q_ports_in")), _num(r.get("q_ports_out"))),
+                    "status": r.get("status", ""), "message": r.get("error", "")})
+    return out
+
+
+def markdown(table: list[dict], source: str) -> str:
+    lines = [f"Rows of `{source}` (the open 3 mm eq. 17 domain, body force g J, p = 0 at both ports) against the "
+             "finite-element V / V_cubic of one periodic wavelength (benchmarks/reference/varying_aperture_fem.json, "
+             "finest mesh). port in / out: the mass fluxes through the port layers.", "",
+             "| a [mm] | Re target | Re (SPH) | V/V_cubic SPH | FEM | SPH/FEM - 1 | steady | section spread | "
+             "fluid change | port in / out | status |", "|" + "---|" * 11]
+    for t in sorted(table, key=lambda t: (t["a"] or 0.0, t["re"] or 0.0)):
+        def f(v, fmt):
+            return format(v, fmt) if v is not None else "-"
+        q_in, q_out = t["ports"]
+        ports = f(q_in / q_out, ".4f") if q_in and q_out else "-"
+        lines.append(f"| {f(t['a'] and t['a'] * 1e3, 'g') if t['a'] else '0'} | {f(t['re'], 'g')} | {f(t['re_sph'], '.3g')} | "
+                     f"{f(t['v_ratio'], '.4f')} | {f(t['fem'], '.4f')} | {f(t['error'], '+.2%')} | {t['steady']} | "
+                     f"{f(t['section_spread'], '.2%')} | {f(t['fluid_change'], '+.2%')} | {ports} | "
+                     f"{t['status']} {t['message'] or ''} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("results", help="a varying-aperture study's results.json")
+    p.add_argument("--fem", default=str(FEM_DEFAULT), help="the finite-element reference JSON")
+    p.add_argument("--title", default=None, help="append the table to benchmarks/results.md under this title")
+    args = p.parse_args(argv)
+    path = Path(args.results)
+    if not path.exists():
+        print(f"open_vs_fem: {path}: no such file", file=sys.stderr)
+        return 2
+    data = json.loads(path.read_text())
+    rows = data["rows"] if isinstance(data, dict) else data
+    text = markdown(compare(rows, fem_lookup(args.fem)), path.name)
+    print(text)
+    if args.title:
+        append_results(args.title, text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
