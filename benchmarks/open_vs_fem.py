@@ -50,11 +50,12 @@ def compare(rows: list[dict], fem: dict) -> list[dict]:
 
 
 def markdown(table: list[dict], source: str) -> str:
-    lines = [f"Rows of `{source}` (the open 3 mm eq. 17 domain, body force g J, p = 0 at both ports) against the "
+    intro = (f"Rows of `{source}` (the open 3 mm eq. 17 domain, body force g J, p = 0 at both ports) against the "
              "finite-element V / V_cubic of one periodic wavelength (benchmarks/reference/varying_aperture_fem.json, "
-             "finest mesh). port in / out: the mass fluxes through the port layers.", "",
-             "| a [mm] | Re target | Re (SPH) | V/V_cubic SPH | FEM | SPH/FEM - 1 | steady | section spread | "
-             "fluid change | port in / out | status |", "|" + "---|" * 11]
+             "finest mesh). port in / out: the mass fluxes through the port layers.")
+    header = ("| a [mm] | Re target | Re (SPH) | V/V_cubic SPH | FEM | SPH/FEM - 1 | steady | section spread | "
+              "fluid change | port in / out | status |")
+    lines = [intro, "", header, "|" + "---|" * 11]
     for t in sorted(table, key=lambda t: (t["a"] or 0.0, t["re"] or 0.0)):
         def f(v, fmt):
             return format(v, fmt) if v is not None else "-"
