@@ -7,7 +7,9 @@ q = sum_i V_i u_i / L is sampled ``--samples`` times. Reported: V / V_cubic at t
 change over the last fifth of the run (``drift``; the run counts as steady below 0.2 %), the
 finite-element V / V_cubic and the SPH error against it, the mean and the range of the fluid's
 density deviation (mass is exact in a periodic box: a mean drift means the density no longer
-matches the particles' volume), and the nearest-neighbour spread and minimum (/ dx).
+matches the particles' volume), and the nearest-neighbour spread and minimum (/ dx). "mass flux" is
+the flow rate from sum_i m_i u_i / rho0 instead: the particles' nominal volumes sum to the channel's
+area, so it does not move with a drift of the mean density (which V does, by -mean drho/rho0).
 
     python benchmarks/wavy_periodic.py --schemes default delta_plus --a 5e-5 1e-4 --re 1 10 50 100 230 --across 20
     python benchmarks/wavy_periodic.py --render benchmarks/studies/wavy-periodic-20-delta_plus.json
@@ -94,6 +96,11 @@ def run_row(spec, a, re, across, t_end, samples, threads, fem, on_sample):
         fluid = kind == FLUID
         drho = sim.state.drho.numpy()[fluid].astype(np.float64)
         rho0 = sim.params.fluid.density
+        # the mass flux over rho0: the flow rate with each particle's nominal volume m / rho0,
+        # which sums to the channel's area whatever the mean density has drifted to
+        mass = sim.model.mass.numpy()[fluid].astype(np.float64)
+        u = sim.state.v.numpy()[fluid, 0].astype(np.float64)
+        row["v_ratio_mass"] = float(np.sum(mass * u) / rho0 / info["wavelength"] / E0 / info["v_cubic"])
         nn = nearest_neighbour_distances(sim.state.x.numpy().astype(np.float64), kind, info["wavelength"])
         row.update(drho_mean=float(drho.mean() / rho0), drho_min=float(drho.min() / rho0),
                    drho_max=float(drho.max() / rho0), nn_spread=float(nn.std() / dx), nn_min=float(nn.min() / dx),
@@ -115,8 +122,9 @@ def table(rows, note=""):
     lines = ["One periodic wavelength of eq. 17 (e0 = 0.75 mm, L = 1 mm), body force f = 12 nu^2 Re / e0^3 from rest; "
              "V = q / e0, V_cubic = f e0^2 / (12 nu). drift: change of V over the last fifth of the run.", "",
              "| scheme | a [mm] | Re | across | cell Re | t_end [s] | V/V_cubic | drift | steady | FEM | SPH/FEM - 1 | "
-             "local cubic law | mean drho/rho0 | drho/rho0 range | nn sd / min | steps | wall s | stopped |",
-             "|" + "---|" * 18]
+             "mass flux: SPH/FEM - 1 | local cubic law | mean drho/rho0 | drho/rho0 range | nn sd / min | steps | wall s | "
+             "stopped |",
+             "|" + "---|" * 19]
     for r in rows:
         v = r.get("v_ratio")
         fem = r.get("fem")
@@ -127,6 +135,8 @@ def table(rows, note=""):
             f"| {r['scheme']} | {r['a'] * 1e3:g} | {r['re']:g} | {r['across']:.2f} | {r['cell_re']:.1f} | "
             f"{r.get('t_end', 0):.3g} | - | - | - | ")
         lines[-1] += (f"{fem:.4f} | " if fem else "- | ") + (f"{err:+.2%} | " if err is not None else "- | ")
+        mass_ratio = r.get("v_ratio_mass")
+        lines[-1] += f"{mass_ratio / fem - 1.0:+.2%} | " if fem and mass_ratio is not None else "- | "
         lines[-1] += (f"{r['local_cubic_law']:.4f} | {r.get('drho_mean', math.nan):+.2e} | "
                       f"{r.get('drho_min', math.nan):+.1e} .. {r.get('drho_max', math.nan):+.1e} | "
                       f"{r.get('nn_spread', math.nan):.3f} / {r.get('nn_min', math.nan):.2f} | {r.get('steps', 0)} | "

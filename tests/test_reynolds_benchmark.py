@@ -69,4 +69,8 @@ def test_a_short_wavy_row():
     row = wavy_periodic.run_row("delta_plus", 5e-5, 1.0, 12, 0.002, 2, 1, fem, lambda r: None)
     assert not row["error"] and len(row["history"]) == 2 and row["fem"] == 0.9
     assert row["fem_error"] == pytest.approx(row["v_ratio"] / 0.9 - 1.0)
-    assert "| delta_plus | 0.05 | 1 |" in wavy_periodic.table([row])
+    # the mass-flux V differs from sum (m/rho) u only by the density deviation (~1e-4 this early)
+    assert row["v_ratio_mass"] == pytest.approx(row["v_ratio"] * (1.0 + row["drho_mean"]), rel=2e-3)
+    text = wavy_periodic.table([row])
+    assert "| delta_plus | 0.05 | 1 |" in text
+    assert f"| {row['v_ratio_mass'] / 0.9 - 1.0:+.2%} |" in text
