@@ -39,10 +39,34 @@ def port_ramp(x, kind, h, name="gaussian", periodic_x=None):
     return np.minimum(1.0, r.min(axis=1) / support)
 
 
+def wall_tangential(grad, x, m, kind, h, name="gaussian", dim=2, periodic_x=None):
+    """``grad`` less min(1, 2 (1 - r_w / support)) of its component along n, per fluid row: r_w the
+    distance to the nearest WALL row within the support, n the direction of sum_walls m_j
+    grad_i W_ij (rows without a wall within the support keep ``grad``)."""
+    kind = np.asarray(kind)
+    _, r = pair_vectors(x, periodic_x)
+    support = support_radius(h, name)
+    wall = (kind == WALL)[None, :] & (r > 0) & (r < support)
+    g = grad_w(x, h, name, dim, periodic_x, kind)
+    direction = np.einsum("j,ij,ijk->ik", np.asarray(m, np.float64), wall, g)
+    length = np.linalg.norm(direction, axis=1)
+    n = direction / np.where(length > 0, length, 1.0)[:, None]
+    closeness = np.max(np.where(wall, 1.0 - r / support, 0.0), axis=1)
+    fraction = np.where(length > 0, np.minimum(1.0, 2.0 * closeness), 0.0)
+    return grad - (fraction * np.sum(grad * n, axis=1))[:, None] * n
+
+
+def delta_plus_gradient(x, m, rho0, kind, h, dx, ratio=0.2, name="gaussian", dim=2, periodic_x=None):
+    """The delta_plus scheme's shifting gradient: Sun's, tangential next to walls, ramped off at ports."""
+    grad = sun_shifting_gradient(x, m, rho0, kind, h, dx, ratio, name, dim, periodic_x)
+    grad = wall_tangential(grad, x, m, kind, h, name, dim, periodic_x)
+    return grad * port_ramp(x, kind, h, name, periodic_x)[:, None]
+
+
 def delta_plus_pc_step(state: State, P, dx, speed_before: float, ratio=0.2):
     """One delta_plus step: tests/reference_step.pc_step's predictor-corrector with the density
     diffusion, and Sun's shift -A h U dt grad_sun (the gradient at the predicted positions,
-    ramped next to entry/exit rows) with U = ``speed_before``, the max |v| of the non-wall rows
+    tangential next to walls, ramped next to entry/exit rows) with U = ``speed_before``, the max |v| of the non-wall rows
     over the steps before this one (the solver's read-back, without a grid rebuild between).
     Returns (new_state, dt, speed_after)."""
     from reference_step import rates
@@ -65,8 +89,7 @@ def delta_plus_pc_step(state: State, P, dx, speed_before: float, ratio=0.2):
     v1 = np.where(fl, 2.0 * vc - vn, vs)
     dr1 = np.where(dens, 2.0 * drc - drn, drn)
     x1 = np.where(fl, 2.0 * xc - xn, xn)
-    grad = sun_shifting_gradient(xs, state.m, P.rho0, kind, P.h, dx, ratio, P.kernel, P.dim, P.periodic_x)
-    grad = grad * port_ramp(xs, kind, P.h, P.kernel, P.periodic_x)[:, None]
+    grad = delta_plus_gradient(xs, state.m, P.rho0, kind, P.h, dx, ratio, P.kernel, P.dim, P.periodic_x)
     speed = np.tile([speed_before, 0.0, 0.0], (len(v1), 1))
     x1 = np.where(fl, x1 + shift(grad, speed, dt, P.shifting, P.h, P.shift_max), x1)
     moving = (kind != WALL) & (kind != INACTIVE)
@@ -188,6 +211,6 @@ def kdk_step(state: State, P, pb, dx, carry=None):
     return new, dt, (acc2, a_b2), dv
 
 
-__all__ = ["sun_shifting_gradient", "port_ramp", "delta_plus_pc_step", "lattice_sum", "summation_density",
-           "density_of_pressure", "wall_state", "transport_acceleration", "transport_stress", "tvf_evaluation",
+__all__ = ["sun_shifting_gradient", "port_ramp", "wall_tangential", "delta_plus_gradient", "delta_plus_pc_step",
+           "lattice_sum", "summation_density", "density_of_pressure", "wall_state", "transport_acceleration", "transport_stress", "tvf_evaluation",
            "kdk_step", "concentration_gradient", "density_rate", "density_diffusion", "wall_velocity"]

@@ -22,7 +22,7 @@ from warpsph.params import NumericsParams
 
 
 def delta_plus(**kw):
-    return Setup("morris", "extrapolated", scheme="delta_plus", shifting=4.0, density_diffusion=0.1, **kw)
+    return Setup("morris", "extrapolated", scheme="delta_plus", shifting=8.0, density_diffusion=0.1, **kw)
 
 
 def tvf(**kw):
@@ -52,15 +52,15 @@ def with_entry_columns(s, width):
 
 # -- delta+ -----------------------------------------------------------------------------
 def test_sun_shifting_gradient_and_the_delta_plus_rates():
-    """sum_j [1 + 0.2 (W_ij/W(dx))^4] (m_j/rho0) grad W against the reference; continuity with
-    the density diffusion and the momentum equation as the default's; the weight is visible
-    (the plain grad C differs by more than 1 %)."""
+    """sum_j [1 + 0.2 (W_ij/W(dx))^4] (m_j/rho0) grad W, tangential next to walls, against the
+    reference; continuity with the density diffusion and the momentum equation as the default's;
+    the weight is visible (the plain grad C differs by more than 1 %)."""
     s = delta_plus(body_force=2e-4, repulsion_strength=V_SCALE**2)
     s.set_v(s.v0)
     s.set_drho(s.drho0)
     got, ref = s.run(), s.reference(s.v0)
     fluid = s.kind == FLUID
-    sun = RX.sun_shifting_gradient(ref["x"], s.m, RHO0, s.kind, s.h, s.dx, **pk(s))
+    sun = RX.delta_plus_gradient(ref["x"], s.m, RHO0, s.kind, s.h, s.dx, **pk(s))
     assert rel_err(got["concentration_gradient"][fluid], sun[fluid]) < TOL64
     assert rel_err(ref["concentration_gradient"][fluid], sun[fluid]) > 1e-2
     for key in ("drho_rate", "accel"):
@@ -80,13 +80,44 @@ def test_delta_plus_shift_ramps_off_next_to_entry_and_exit_layers():
     fluid = kind == FLUID
     ramp = RX.port_ramp(x, kind, s.h, s.kernel, s.ch.periodic_x)
     assert np.any(fluid & (ramp < 0.5)) and np.any(fluid & (ramp == 1.0))  # both ends are in the test
-    sun = RX.sun_shifting_gradient(x, s.m, RHO0, kind, s.h, s.dx, **pk(s)) * ramp[:, None]
+    unramped = RX.wall_tangential(RX.sun_shifting_gradient(x, s.m, RHO0, kind, s.h, s.dx, **pk(s)), x, s.m, kind,
+                                  s.h, **pk(s))
+    sun = unramped * ramp[:, None]
     assert rel_err(got["concentration_gradient"][fluid], sun[fluid]) < TOL64
     # the gradient points out of the domain where the support is cut by the layer: the ramp takes it away
-    unramped = RX.sun_shifting_gradient(x, s.m, RHO0, kind, s.h, s.dx, **pk(s))
     near = fluid & (ramp < 0.3)
     assert np.all(np.linalg.norm(got["concentration_gradient"][near], axis=1)
                   < 0.3 * np.linalg.norm(unramped[near], axis=1) + 1e-30)
+
+
+def test_delta_plus_shift_is_tangential_next_to_walls():
+    """Within half a support of a wall row the gradient has no component along the wall normal n
+    (the direction of sum_walls m_j grad_i W_ij), one support away it is whole; in between the
+    fraction min(1, 2 (1 - r_w / support)) of it is taken away (reference)."""
+    s = delta_plus(seed=3)
+    s.set_v(s.v0)
+    s.set_drho(s.drho0)
+    got = s.run()
+    x = s.state.x.numpy()[: s.n].astype(np.float64)
+    fluid = s.kind == FLUID
+    plain = RX.sun_shifting_gradient(x, s.m, RHO0, s.kind, s.h, s.dx, **pk(s))
+    _, r = R.pair_vectors(x, s.ch.periodic_x)
+    support = R.support_radius(s.h, s.kernel)
+    r_wall = np.min(np.where((s.kind == WALL)[None, :] & (r > 0), r, np.inf), axis=1)
+    near, far = fluid & (r_wall < 0.5 * support), fluid & (r_wall >= support)
+    between = fluid & (r_wall >= 0.5 * support) & (r_wall < support)
+    assert near.any() and far.any() and between.any()
+    g = got["concentration_gradient"]
+    gw = R.grad_w(x, s.h, **pk(s), kind=s.kind)
+    n = np.einsum("j,ij,ijk->ik", s.m, (s.kind == WALL)[None, :] & (r < support), gw)
+    n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+    scale = np.linalg.norm(plain[near], axis=1)
+    assert np.any(np.abs(np.sum(plain[near] * n[near], axis=1)) > 1e-2 * scale)  # a normal part to remove
+    assert np.all(np.abs(np.sum(g[near] * n[near], axis=1)) < 1e-9 * scale)
+    np.testing.assert_allclose(g[far], plain[far], rtol=1e-9, atol=1e-12 * np.abs(plain).max())
+    ref = RX.wall_tangential(plain, x, s.m, s.kind, s.h, **pk(s))
+    assert rel_err(g[fluid], ref[fluid]) < TOL64
+    assert rel_err(g[between], plain[between]) > 1e-2  # the fade is in the test
 
 
 def test_the_default_scheme_keeps_its_shift_next_to_layers():

@@ -143,7 +143,7 @@ def test_a_scheme_with_passes_of_its_own_keeps_full_lists():
 def test_scheme_options():
     """delta_plus: density diffusion 0.1 and A = 4 unless given; tvf: no shift, no diffusion."""
     dp = NumericsParams(dx=1e-4, scheme="delta_plus")
-    assert (dp.shifting_coefficient, dp.density_diffusion) == (4.0, 0.1)
+    assert (dp.shifting_coefficient, dp.density_diffusion) == (8.0, 0.1)
     assert NumericsParams(dx=1e-4, scheme="delta_plus", density_diffusion=0.0).label == (
         "delta_plus (density_diffusion=0.0)")
     t = NumericsParams(dx=1e-4, scheme="tvf")

@@ -12,13 +12,20 @@ particles come closer than dx, which plain grad C hardly sees). U is the flow's 
 fluid's present max |v| (``StepControl.flow_speed``, TrixiParticles' ``v_max_factor = 1``),
 not the particle's own |v_i| as in Lind/Skillen's shift (``shifting.py``): the slow rows next
 to a wall, where the shear is largest and the disorder starts, are shifted as much as the
-core. Sun et al. write A h U dt as CFL Ma (2h)^2, i.e. A = 4. The shift itself is the
-corrector's (``integrate.py``, with ``P.shift_flow_speed``).
+core. Sun et al. write A h U dt as CFL Ma (2h)^2, i.e. A = 4; the scheme takes 8
+(``schemes/delta_plus.py``). The shift itself is the corrector's (``integrate.py``, with
+``P.shift_flow_speed``).
 
 The rate pass is ``rates_morris``'s with this pair term in place of Lind's, and with the
 shift ramped to zero next to the open boundaries' entry and exit layers (a truncated support
 there has a grad C that points out of the domain, and a shift along it would carry fluid out
-through the port).
+through the port), and without its wall-normal part next to walls: within half a support of the
+dummies none of it, fading to all of it one support away (``rates_morris.build``'s
+``wall_tangential``). Along a curved wall the normal part moved the first fluid rows off their
+no-slip position and the channel ran 1.6-2.4 % fast at 20 across (one periodic wavelength of
+eq. 17, benchmarks/wavy_periodic.py; docs/physics.md); along a flat wall it is what keeps those
+rows from pairing at high cell Reynolds numbers, which A = 8 (``schemes/delta_plus.py``) does
+without it.
 """
 
 
@@ -78,8 +85,9 @@ def sun_term(config: common.KernelConfig):
 
 
 def build(config: common.KernelConfig):
-    """The delta+ rate kernel (continuity with density diffusion, momentum, Sun's gradient)."""
-    return rates_morris.build(config, sun_term(config), True)
+    """The delta+ rate kernel (continuity with density diffusion, momentum, Sun's gradient,
+    ramped off at port layers and tangential next to walls)."""
+    return rates_morris.build(config, sun_term(config), port_ramp=True, wall_tangential=True)
 
 
 def inverse_w_at_dx(kernel: str, dim: int, h: float, dx: float) -> float:

@@ -5,7 +5,8 @@ the repulsive wall force (eq. 12) and the particle-concentration gradient of the
 
 The shifting gradient's pair term is a parameter of the build: Lind et al.'s grad C for the
 default scheme, Sun et al.'s weighted one for delta+ (``kernels/delta_plus.py``), which also
-ramps it down next to the open boundaries' layers (``port_ramp``)."""
+ramps it down next to the open boundaries' layers (``port_ramp``) and drops its wall-normal
+part next to walls (``wall_tangential``)."""
 
 
 import functools
@@ -30,11 +31,16 @@ def lind_term(config: common.KernelConfig):
 
 
 @functools.lru_cache(maxsize=None)
-def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False):
+def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False, wall_tangential: bool = False):
     """The rate kernel; ``shift_term(P, nb, m_j, grad) -> vec3`` is one pair's part of rho0 times
     the shifting gradient (None: :func:`lind_term`); with ``port_ramp`` the gradient of a fluid
     particle is scaled by min(1, r / support), r its distance to the nearest entry or exit
-    particle, so that it vanishes at the layers and is whole one support away from them."""
+    particle, so that it vanishes at the layers and is whole one support away from them.
+
+    With ``wall_tangential`` the gradient's component along the wall normal n is taken away by
+    the fraction min(1, 2 (1 - r_w / support)), r_w the distance to the nearest wall particle:
+    all of it within half a support of the dummies (the first row, r_w ~ dx, and most of the
+    second), nothing one support away; n is the direction of sum_walls m_j grad_i W_ij."""
     k = common.build(config)
     scalar, vec3 = k.scalar, k.vec3
     DensityCentre, density_centre, add_density_terms = continuity.build_terms(config)
@@ -59,6 +65,8 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False)
         grad_c: vec3
         count: int
         port_closeness: scalar  # max over entry/exit neighbours of 1 - r / support (port_ramp)
+        wall_closeness: scalar  # max over wall neighbours of 1 - r / support (wall_tangential)
+        wall_direction: vec3  # sum over wall neighbours of m_j grad_i W_ij: toward the wall (wall_tangential)
 
     @wp.func
     def pair(P: k.Params, S: k.Particles, N: k.Neighbours, c: Centre, nb: k.Pair, acc: Sums):
@@ -73,6 +81,10 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False)
             if wp.static(port_ramp):
                 if nb.kind == ENTRY or nb.kind == EXIT:
                     acc.port_closeness = wp.max(acc.port_closeness, one - wp.sqrt(nb.r2) / P.support)
+            if wp.static(wall_tangential):
+                if nb.kind == WALL:
+                    acc.wall_closeness = wp.max(acc.wall_closeness, one - wp.sqrt(nb.r2) / P.support)
+                    acc.wall_direction = acc.wall_direction + m_j * grad
             acc.accel = acc.accel + pressure_pair(m_j, c.p, c.rho, S.pressure[j], rho_j, grad)
             acc.accel = acc.accel + morris_pair(m_j, P.mu, P.mu, c.rho, rho_j, nb.x_ij, nb.r2, P.eta2, grad,
                                                 c.v - S.v[j])
@@ -82,6 +94,16 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False)
         return acc
 
     loop = common.verlet_sum(config, pair, Centre, Sums)
+    two = scalar(2.0)
+
+    @wp.func
+    def tangential_near_walls(g: vec3, wall_direction: vec3, wall_closeness: scalar):
+        """g less min(1, 2 closeness) of its component along the wall normal."""
+        length = wp.length(wall_direction)
+        if length > scalar(0.0):
+            n = wall_direction / length
+            g = g - (wp.min(one, two * wall_closeness) * wp.dot(g, n)) * n
+        return g
 
     @common.kernel
     def rates_morris(P: k.Params, S: k.Particles, N: k.Neighbours, R: k.Rates, accel_max: wp.array(dtype=scalar),
@@ -104,10 +126,12 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False)
         if ki == FLUID:
             a = acc.accel + P.body_force
             R.accel[i] = a
+            g = acc.grad_c / P.rho0
+            if wp.static(wall_tangential):
+                g = tangential_near_walls(g, acc.wall_direction, acc.wall_closeness)
             if wp.static(port_ramp):
-                R.concentration_gradient[i] = ((one - acc.port_closeness) / P.rho0) * acc.grad_c
-            else:
-                R.concentration_gradient[i] = acc.grad_c / P.rho0
+                g = (one - acc.port_closeness) * g
+            R.concentration_gradient[i] = g
             wp.atomic_max(accel_max, chunk, wp.length(a))
         else:
             R.accel[i] = vec3()

@@ -1,8 +1,11 @@
 """delta+-SPH (Sun et al. 2017): the default scheme with Molteni & Colagrossi's density diffusion
-(delta = 0.1) and Sun et al.'s particle shift (A = 4, at the fluid's present max speed) in place
-of Lind/Skillen's (``kernels/delta_plus.py``); the shift ramps to zero within one support of
-open-boundary layers. Ordered and within 0.5 % of the start-up series to cell Re 30 at 20
-across, where the default disorders from cell Re 20 (benchmarks/reynolds.py, docs/physics.md)."""
+(delta = 0.1) and Sun et al.'s particle shift (at the fluid's present max speed) in place of
+Lind/Skillen's (``kernels/delta_plus.py``); the shift ramps to zero within one support of
+open-boundary layers and has no wall-normal part within half a support of walls (fading back
+over the second half). A = 8, twice Sun et al.'s 4: with the wall-normal part gone, A = 4 let the
+rows next to a flat wall pair at cell Re 30 (1.6 % off the start-up series at t = 0.1 e^2/nu),
+A = 8 keeps them ordered (0.5 %, benchmarks/reynolds.py); keeping the normal part instead ran a
+curved channel 1.6-2.4 % fast at 20 across (benchmarks/wavy_periodic.py, docs/physics.md)."""
 
 from ..errors import ParameterError
 from ..kernels import delta_plus
@@ -12,10 +15,10 @@ from .base import Scheme
 class DeltaPlusScheme(Scheme):
     name = "delta_plus"
     description = ("Morris viscosity, extrapolated dummy velocities, density diffusion 0.1, Sun et al. (2017) "
-                   "shifting A = 4 at the fluid's max speed")
+                   "shifting A = 8 at the fluid's max speed, tangential next to walls")
     viscosity_model = "morris"
     wall_velocity = "extrapolated"
-    shifting_coefficient = 4.0
+    shifting_coefficient = 8.0
     density_diffusion = 0.1
     #: ordered and within 0.5 % of the start-up series at cell Re 30, 20 across (benchmarks/reynolds.py)
     cell_reynolds_limit = 30.0
