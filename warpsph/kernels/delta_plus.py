@@ -21,11 +21,10 @@ shift ramped to zero next to the open boundaries' entry and exit layers (a trunc
 there has a grad C that points out of the domain, and a shift along it would carry fluid out
 through the port), and without its wall-normal part next to walls: within half a support of the
 dummies none of it, fading to all of it one support away (``rates_morris.build``'s
-``wall_tangential``). Along a curved wall the normal part moved the first fluid rows off their
-no-slip position and the channel ran 1.6-2.4 % fast at 20 across (one periodic wavelength of
-eq. 17, benchmarks/wavy_periodic.py; docs/physics.md); along a flat wall it is what keeps those
-rows from pairing at high cell Reynolds numbers, which A = 8 (``schemes/delta_plus.py``) does
-without it.
+``wall_tangential``). Along a curved wall the normal part, which sets how far the first rows sit
+from the dummies, ran the channel 1.6-2.4 % fast at 20 across (one periodic wavelength of eq. 17,
+benchmarks/wavy_periodic.py; docs/physics.md); along a flat wall it is what keeps those rows from
+pairing at high cell Reynolds numbers, which A = 8 (``schemes/delta_plus.py``) does without it.
 """
 
 
