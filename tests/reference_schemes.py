@@ -56,17 +56,20 @@ def wall_tangential(grad, x, m, kind, h, name="gaussian", dim=2, periodic_x=None
     return grad - (fraction * np.sum(grad * n, axis=1))[:, None] * n
 
 
-def delta_plus_gradient(x, m, rho0, kind, h, dx, ratio=0.2, name="gaussian", dim=2, periodic_x=None):
-    """The delta_plus scheme's shifting gradient: Sun's, tangential next to walls, ramped off at ports."""
+def delta_plus_gradient(x, m, rho0, kind, h, dx, ratio=0.2, name="gaussian", dim=2, periodic_x=None,
+                        tangential=False):
+    """The delta_plus schemes' shifting gradient: Sun's (with ``tangential``, as
+    delta_plus_tangential, without its wall-normal part next to walls), ramped off at ports."""
     grad = sun_shifting_gradient(x, m, rho0, kind, h, dx, ratio, name, dim, periodic_x)
-    grad = wall_tangential(grad, x, m, kind, h, name, dim, periodic_x)
+    if tangential:
+        grad = wall_tangential(grad, x, m, kind, h, name, dim, periodic_x)
     return grad * port_ramp(x, kind, h, name, periodic_x)[:, None]
 
 
-def delta_plus_pc_step(state: State, P, dx, speed_before: float, ratio=0.2):
+def delta_plus_pc_step(state: State, P, dx, speed_before: float, ratio=0.2, tangential=False):
     """One delta_plus step: tests/reference_step.pc_step's predictor-corrector with the density
     diffusion, and Sun's shift -A h U dt grad_sun (the gradient at the predicted positions,
-    tangential next to walls, ramped next to entry/exit rows) with U = ``speed_before``, the max |v| of the non-wall rows
+    with ``tangential`` without its wall-normal part next to walls, ramped next to entry/exit rows) with U = ``speed_before``, the max |v| of the non-wall rows
     over the steps before this one (the solver's read-back, without a grid rebuild between).
     Returns (new_state, dt, speed_after)."""
     from reference_step import rates
@@ -89,7 +92,8 @@ def delta_plus_pc_step(state: State, P, dx, speed_before: float, ratio=0.2):
     v1 = np.where(fl, 2.0 * vc - vn, vs)
     dr1 = np.where(dens, 2.0 * drc - drn, drn)
     x1 = np.where(fl, 2.0 * xc - xn, xn)
-    grad = delta_plus_gradient(xs, state.m, P.rho0, kind, P.h, dx, ratio, P.kernel, P.dim, P.periodic_x)
+    grad = delta_plus_gradient(xs, state.m, P.rho0, kind, P.h, dx, ratio, P.kernel, P.dim, P.periodic_x,
+                               tangential)
     speed = np.tile([speed_before, 0.0, 0.0], (len(v1), 1))
     x1 = np.where(fl, x1 + shift(grad, speed, dt, P.shifting, P.h, P.shift_max), x1)
     moving = (kind != WALL) & (kind != INACTIVE)

@@ -154,7 +154,7 @@ CASE = '[case]\nbuilder = "poiseuille"\n'
         (CASE + RUN + "[output]\nformat = ['usd', 'vtk']\n", r"case\.toml: \[output\] format must be one of usd, vtu; got 'vtk'"),
         (CASE + RUN + "[guard]\ndensity_tolerance = -0.1\n", r"case\.toml: \[guard\] density_tolerance must be positive"),
         (CASE + "[numerics]\nkernel = 'quintic'\n" + RUN, r"case\.toml: \[numerics\] kernel must be one of gaussian"),
-        (CASE + "[numerics]\nscheme = 'fast'\n" + RUN, r"case\.toml: \[numerics\] scheme must be one of default, paper, delta_plus, tvf; got 'fast'"),
+        (CASE + "[numerics]\nscheme = 'fast'\n" + RUN, r"case\.toml: \[numerics\] scheme must be one of default, paper, delta_plus, delta_plus_tangential, tvf; got 'fast'"),
         (CASE + "[numerics]\nprecision = 'fp16'\n" + RUN, r"case\.toml: \[numerics\] precision must be one of fp32, fp64"),
         (CASE + "[numerics]\nh_factor = -1.1\n" + RUN, r"case\.toml: \[numerics\] h_factor must be positive, got -1\.1"),
         (CASE + "[numerics]\nscheme = 'paper'\nwall_velocity = 'prescribed'\n" + RUN, r"case\.toml: \[numerics\] give scheme or viscosity_model"),

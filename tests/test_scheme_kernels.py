@@ -21,8 +21,11 @@ from warpsph.kinds import ENTRY, FLUID, WALL
 from warpsph.params import NumericsParams
 
 
-def delta_plus(**kw):
-    return Setup("morris", "extrapolated", scheme="delta_plus", shifting=8.0, density_diffusion=0.1, **kw)
+def delta_plus(tangential=False, **kw):
+    """delta_plus (A = 4) or, with ``tangential``, delta_plus_tangential (A = 8, no wall-normal shift next to walls)."""
+    if tangential:
+        return Setup("morris", "extrapolated", scheme="delta_plus_tangential", shifting=8.0, density_diffusion=0.1, **kw)
+    return Setup("morris", "extrapolated", scheme="delta_plus", shifting=4.0, density_diffusion=0.1, **kw)
 
 
 def tvf(**kw):
@@ -51,16 +54,17 @@ def with_entry_columns(s, width):
 
 
 # -- delta+ -----------------------------------------------------------------------------
-def test_sun_shifting_gradient_and_the_delta_plus_rates():
+@pytest.mark.parametrize("tangential", [False, True])
+def test_sun_shifting_gradient_and_the_delta_plus_rates(tangential):
     """sum_j [1 + 0.2 (W_ij/W(dx))^4] (m_j/rho0) grad W, tangential next to walls, against the
     reference; continuity with the density diffusion and the momentum equation as the default's;
     the weight is visible (the plain grad C differs by more than 1 %)."""
-    s = delta_plus(body_force=2e-4, repulsion_strength=V_SCALE**2)
+    s = delta_plus(tangential, body_force=2e-4, repulsion_strength=V_SCALE**2)
     s.set_v(s.v0)
     s.set_drho(s.drho0)
     got, ref = s.run(), s.reference(s.v0)
     fluid = s.kind == FLUID
-    sun = RX.delta_plus_gradient(ref["x"], s.m, RHO0, s.kind, s.h, s.dx, **pk(s))
+    sun = RX.delta_plus_gradient(ref["x"], s.m, RHO0, s.kind, s.h, s.dx, **pk(s), tangential=tangential)
     assert rel_err(got["concentration_gradient"][fluid], sun[fluid]) < TOL64
     assert rel_err(ref["concentration_gradient"][fluid], sun[fluid]) > 1e-2
     for key in ("drho_rate", "accel"):
@@ -68,10 +72,11 @@ def test_sun_shifting_gradient_and_the_delta_plus_rates():
     assert s.params.to_warp().shift_flow_speed == 1
 
 
-def test_delta_plus_shift_ramps_off_next_to_entry_and_exit_layers():
+@pytest.mark.parametrize("tangential", [False, True])
+def test_delta_plus_shift_ramps_off_next_to_entry_and_exit_layers(tangential):
     """A fluid particle's shifting gradient is scaled by min(1, r / support), r its distance to
     the nearest entry/exit particle: zero at the layers, whole one support away (reference)."""
-    s = delta_plus()
+    s = delta_plus(tangential)
     kind = with_entry_columns(s, 1.5 * s.dx)
     s.set_v(s.v0)
     s.set_drho(s.drho0)
@@ -80,8 +85,9 @@ def test_delta_plus_shift_ramps_off_next_to_entry_and_exit_layers():
     fluid = kind == FLUID
     ramp = RX.port_ramp(x, kind, s.h, s.kernel, s.ch.periodic_x)
     assert np.any(fluid & (ramp < 0.5)) and np.any(fluid & (ramp == 1.0))  # both ends are in the test
-    unramped = RX.wall_tangential(RX.sun_shifting_gradient(x, s.m, RHO0, kind, s.h, s.dx, **pk(s)), x, s.m, kind,
-                                  s.h, **pk(s))
+    unramped = RX.sun_shifting_gradient(x, s.m, RHO0, kind, s.h, s.dx, **pk(s))
+    if tangential:
+        unramped = RX.wall_tangential(unramped, x, s.m, kind, s.h, **pk(s))
     sun = unramped * ramp[:, None]
     assert rel_err(got["concentration_gradient"][fluid], sun[fluid]) < TOL64
     # the gradient points out of the domain where the support is cut by the layer: the ramp takes it away
@@ -90,11 +96,11 @@ def test_delta_plus_shift_ramps_off_next_to_entry_and_exit_layers():
                   < 0.3 * np.linalg.norm(unramped[near], axis=1) + 1e-30)
 
 
-def test_delta_plus_shift_is_tangential_next_to_walls():
+def test_delta_plus_tangential_shift_is_tangential_next_to_walls():
     """Within half a support of a wall row the gradient has no component along the wall normal n
     (the direction of sum_walls m_j grad_i W_ij), one support away it is whole; in between the
     fraction min(1, 2 (1 - r_w / support)) of it is taken away (reference)."""
-    s = delta_plus(seed=3)
+    s = delta_plus(True, seed=3)
     s.set_v(s.v0)
     s.set_drho(s.drho0)
     got = s.run()
@@ -133,10 +139,11 @@ def test_the_default_scheme_keeps_its_shift_next_to_layers():
     assert rel_err(got["concentration_gradient"][fluid], lind[fluid]) < TOL64
 
 
-def test_three_delta_plus_steps_match_reference():
+@pytest.mark.parametrize("tangential", [False, True])
+def test_three_delta_plus_steps_match_reference(tangential):
     """Predictor-corrector with the density diffusion and Sun's shift at the fluid's max speed
     read back so far (0 at the first step), three steps; the shift is in the test."""
-    s = delta_plus(seed=5, body_force=2e-4, repulsion_strength=V_SCALE**2, plate_velocity=0.5 * V_SCALE)
+    s = delta_plus(tangential, seed=5, body_force=2e-4, repulsion_strength=V_SCALE**2, plate_velocity=0.5 * V_SCALE)
     s.set_v(s.v0)
     s.solver.update_pressure()
     ref, ref0 = reference_state(s), reference_state(s)
@@ -145,7 +152,7 @@ def test_three_delta_plus_steps_match_reference():
     speed = 0.0
     for step in range(3):
         dt = s.solver.step()
-        ref, dt_ref, speed = RX.delta_plus_pc_step(ref, P, s.dx, speed)
+        ref, dt_ref, speed = RX.delta_plus_pc_step(ref, P, s.dx, speed, tangential=tangential)
         assert dt == pytest.approx(dt_ref, rel=1e-12), step
     assert s.solver.grid.builds == builds  # the read-back speed is the max since the build
     n, L = s.n, s.ch.periodic_x[1]

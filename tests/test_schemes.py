@@ -13,12 +13,12 @@ from warpsph.schemes import DefaultScheme, DeltaPlusScheme, PaperScheme, StepPla
 
 
 def test_registry():
-    assert schemes.names() == ("default", "paper", "delta_plus", "tvf")
+    assert schemes.names() == ("default", "paper", "delta_plus", "delta_plus_tangential", "tvf")
     assert schemes.get("default") is DefaultScheme and schemes.get("paper") is PaperScheme
     assert schemes.get("delta_plus") is DeltaPlusScheme and schemes.get("tvf") is TransportVelocityScheme
-    with pytest.raises(ParameterError, match=r"scheme must be one of default, paper, delta_plus, tvf; got 'edac'"):
+    with pytest.raises(ParameterError, match=r"scheme must be one of default, paper, delta_plus, delta_plus_tangential, tvf; got 'edac'"):
         schemes.get("edac")
-    with pytest.raises(ParameterError, match=r"numerics\.scheme must be one of default, paper, delta_plus, tvf"):
+    with pytest.raises(ParameterError, match=r"numerics\.scheme must be one of default, paper, delta_plus, delta_plus_tangential, tvf"):
         NumericsParams(dx=1e-4, scheme="edac")
 
 
@@ -143,7 +143,9 @@ def test_a_scheme_with_passes_of_its_own_keeps_full_lists():
 def test_scheme_options():
     """delta_plus: density diffusion 0.1 and A = 4 unless given; tvf: no shift, no diffusion."""
     dp = NumericsParams(dx=1e-4, scheme="delta_plus")
-    assert (dp.shifting_coefficient, dp.density_diffusion) == (8.0, 0.1)
+    assert (dp.shifting_coefficient, dp.density_diffusion) == (4.0, 0.1)
+    dt_ = NumericsParams(dx=1e-4, scheme="delta_plus_tangential")
+    assert (dt_.shifting_coefficient, dt_.density_diffusion) == (8.0, 0.1)
     assert NumericsParams(dx=1e-4, scheme="delta_plus", density_diffusion=0.0).label == (
         "delta_plus (density_diffusion=0.0)")
     t = NumericsParams(dx=1e-4, scheme="tvf")

@@ -117,7 +117,7 @@ def poiseuille(
         body_force: driving acceleration along x [m/s^2], >= 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     return _channel("poiseuille", n_across, gap, length, viscosity, density, body_force, 0.0,
@@ -144,7 +144,7 @@ def couette(
         plate_velocity: velocity of the upper plate [m/s], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     positive("plate_velocity", plate_velocity)

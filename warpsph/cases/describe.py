@@ -6,7 +6,7 @@ the ``Arguments:`` section of its docstring, one line per argument::
         gap: distance between the plates [m], > 0
         n_across: particles across the gap, integer >= 4
         length: periodic length [m], > 0 (default: the gap)
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
 
 A line is ``name: what it is [unit], bound``; the unit (in brackets) and the bound (after the

@@ -68,7 +68,7 @@ def extruded_varying_aperture(a: float = 1.0e-4, n_across: int = 15, width: floa
         body_force: driving acceleration along x [m/s^2], > 0 (None: not this driving)
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     a = float(a)
@@ -97,7 +97,7 @@ def varying_aperture_columns(a: float = 1.0e-4, n_across: int = 15, reynolds: fl
         body_force: driving acceleration along x [m/s^2], > 0 (None: not this driving)
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     three = extruded_varying_aperture(a, n_across, None, reynolds, gradient, body_force, viscosity, density, scheme,

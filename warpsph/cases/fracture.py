@@ -66,7 +66,7 @@ def parallel_plates_case(
         profile: inlet velocity profile for driving "velocity", one of poiseuille, uniform
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     positive("aperture", aperture)
@@ -126,7 +126,7 @@ def varying_aperture_case(
         profile: inlet velocity profile for driving "velocity", one of poiseuille, uniform
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     if isinstance(a, bool) or not (isinstance(a, (int, float)) and math.isfinite(a) and a >= 0):
@@ -235,7 +235,7 @@ def orthogonal_intersection_case(
         driving: what drives the flow, one of velocity
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     check_choices(driving, profile, ("velocity",))
@@ -279,7 +279,7 @@ def asymmetric_intersection_case(
         driving: what drives the flow, one of velocity
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     if isinstance(alpha_deg, bool) or not isinstance(alpha_deg, (int, float)) or not math.isfinite(alpha_deg):

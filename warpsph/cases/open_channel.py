@@ -138,7 +138,7 @@ def poiseuille_open(n_across: int = 40, gap: float = 1.0e-3, length: float = 1.0
         body_force: driving acceleration along x [m/s^2], >= 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     nu = FluidParams(density=density, viscosity=viscosity).kinematic_viscosity  # checked before use
@@ -160,7 +160,7 @@ def couette_open(n_across: int = 40, gap: float = 1.0e-3, length: float = 1.0e-3
         plate_velocity: velocity of the upper plate [m/s], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     positive("plate_velocity", plate_velocity)

@@ -58,7 +58,7 @@ def periodic_varying_aperture(a: float = 5.0e-5, reynolds: float = 1.0, n_across
         n_across: particles across the mean aperture 0.75 mm (rounded to divide the wavelength) [-], >= 8
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     if isinstance(a, bool) or not isinstance(a, (int, float)) or not (math.isfinite(a) and 0 <= a < 0.3 * MEAN_APERTURE):

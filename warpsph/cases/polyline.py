@@ -53,7 +53,7 @@ def polyline_case(
         scale: factor from the coordinates of the files and lists to metres [-], > 0
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     positive("scale", scale)

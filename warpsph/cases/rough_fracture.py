@@ -183,7 +183,7 @@ def rough_fracture(n_across: int = 12, mean_aperture: float = 2.0e-4, relative_s
         velocity_scale: the largest speed expected, for the sound speed [m/s], > 0 (None: from the Reynolds equation)
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     width = length if width is None else width
@@ -247,7 +247,7 @@ def fracture_from_maps(lower: str = "", upper: str = "", fluid_mesh: str = "", s
         velocity_scale: the largest speed expected, for the sound speed [m/s], > 0 (None: from the Reynolds equation)
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     if fluid_mesh and (lower or upper):

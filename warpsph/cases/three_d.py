@@ -111,7 +111,7 @@ def poiseuille_3d(n_across: int = 20, gap: float = 1.0e-3, length: float | None 
         body_force: driving acceleration along x [m/s^2], >= 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     return _plates("poiseuille_3d", n_across, gap, length, viscosity, density, body_force, 0.0,
@@ -131,7 +131,7 @@ def couette_3d(n_across: int = 20, gap: float = 1.0e-3, length: float | None = N
         plate_velocity: velocity of the upper plate along x [m/s], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     positive("plate_velocity", plate_velocity)
@@ -180,7 +180,7 @@ def duct(n_across: int = 20, width: float = 1.0e-3, height: float | None = None,
         centre_velocity: steady velocity on the duct's axis [m/s], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
-        scheme: the named scheme, one of default, paper, delta_plus, tvf
+        scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
         **numerics_kwargs: NumericsParams fields (a case file's numerics table: kernel, precision, ...)
     """
     positive("width", width)

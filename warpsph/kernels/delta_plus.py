@@ -12,16 +12,16 @@ particles come closer than dx, which plain grad C hardly sees). U is the flow's 
 fluid's present max |v| (``StepControl.flow_speed``, TrixiParticles' ``v_max_factor = 1``),
 not the particle's own |v_i| as in Lind/Skillen's shift (``shifting.py``): the slow rows next
 to a wall, where the shear is largest and the disorder starts, are shifted as much as the
-core. Sun et al. write A h U dt as CFL Ma (2h)^2, i.e. A = 4; the scheme takes 8
-(``schemes/delta_plus.py``). The shift itself is the corrector's (``integrate.py``, with
-``P.shift_flow_speed``).
+core. Sun et al. write A h U dt as CFL Ma (2h)^2, i.e. A = 4 (``delta_plus``); the
+``delta_plus_tangential`` variant takes 8 (``schemes/delta_plus.py``). The shift itself is the
+corrector's (``integrate.py``, with ``P.shift_flow_speed``).
 
 The rate pass is ``rates_morris``'s with this pair term in place of Lind's, and with the
 shift ramped to zero next to the open boundaries' entry and exit layers (a truncated support
 there has a grad C that points out of the domain, and a shift along it would carry fluid out
-through the port), and without its wall-normal part next to walls: within half a support of the
-dummies none of it, fading to all of it one support away (``rates_morris.build``'s
-``wall_tangential``). Along a curved wall the normal part, which sets how far the first rows sit
+through the port); in the ``delta_plus_tangential`` variant also without its wall-normal part
+next to walls: within half a support of the dummies none of it, fading to all of it one support
+away (``rates_morris.build``'s ``wall_tangential``). Along a curved wall the normal part, which sets how far the first rows sit
 from the dummies, ran the channel 1.6-2.4 % fast at 20 across (one periodic wavelength of eq. 17,
 benchmarks/wavy_periodic.py; docs/physics.md); along a flat wall it is what keeps those rows from
 pairing at high cell Reynolds numbers, which A = 8 (``schemes/delta_plus.py``) does without it.
@@ -83,10 +83,10 @@ def sun_term(config: common.KernelConfig):
     return term
 
 
-def build(config: common.KernelConfig):
+def build(config: common.KernelConfig, wall_tangential: bool = False):
     """The delta+ rate kernel (continuity with density diffusion, momentum, Sun's gradient,
-    ramped off at port layers and tangential next to walls)."""
-    return rates_morris.build(config, sun_term(config), port_ramp=True, wall_tangential=True)
+    ramped off at port layers; with ``wall_tangential`` without its wall-normal part next to walls)."""
+    return rates_morris.build(config, sun_term(config), port_ramp=True, wall_tangential=wall_tangential)
 
 
 def inverse_w_at_dx(kernel: str, dim: int, h: float, dx: float) -> float:
@@ -94,8 +94,8 @@ def inverse_w_at_dx(kernel: str, dim: int, h: float, dx: float) -> float:
     return 1.0 / float(smoothing.value_numpy(kernel, dim, h, dx))
 
 
-def record(ctx, accel_max):
+def record(ctx, accel_max, wall_tangential: bool = False):
     """The recorded (chunked) launch; ``accel_max``: the per-chunk slots of this evaluation's max |a|."""
     return ctx.launcher.record(
-        build(ctx.config), ctx.capacity,
+        build(ctx.config, wall_tangential), ctx.capacity,
         lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, accel_max, offset, chunk])

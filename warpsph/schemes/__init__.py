@@ -10,7 +10,7 @@ from __future__ import annotations
 from ..errors import ParameterError
 from .base import VISCOUS_TERMS, WALL_MODELS, Scheme, StepPlan
 from .default import DefaultScheme
-from .delta_plus import DeltaPlusScheme
+from .delta_plus import DeltaPlusScheme, DeltaPlusTangentialScheme
 from .paper import PaperScheme
 from .tvf import TransportVelocityScheme
 
@@ -27,7 +27,8 @@ def register(cls: type[Scheme]) -> type[Scheme]:
 
 def unregister(name: str) -> None:
     """Remove a scheme added with :func:`register` (the built-in ones stay)."""
-    if name in (DefaultScheme.name, PaperScheme.name, DeltaPlusScheme.name, TransportVelocityScheme.name):
+    if name in (DefaultScheme.name, PaperScheme.name, DeltaPlusScheme.name, TransportVelocityScheme.name,
+                DeltaPlusTangentialScheme.name):
         raise ValueError(f"the built-in scheme {name!r} cannot be removed")
     _SCHEMES.pop(name, None)
 
@@ -56,7 +57,8 @@ def wall_velocity_models() -> tuple[str, ...]:
 register(DefaultScheme)
 register(PaperScheme)
 register(DeltaPlusScheme)
+register(DeltaPlusTangentialScheme)
 register(TransportVelocityScheme)
 
-__all__ = ["Scheme", "StepPlan", "DefaultScheme", "PaperScheme", "DeltaPlusScheme", "TransportVelocityScheme", "register", "unregister", "names", "get",
+__all__ = ["Scheme", "StepPlan", "DefaultScheme", "PaperScheme", "DeltaPlusScheme", "DeltaPlusTangentialScheme", "TransportVelocityScheme", "register", "unregister", "names", "get",
            "viscosity_models", "wall_velocity_models"]
