@@ -28,3 +28,16 @@ def test_fits_and_pairs_from_rows():
     rows.append(dict(rows[0], n_across=15, e_h_sph=1.881e-4))
     pair, = convergence(rows)
     assert (pair["coarse"], pair["fine"]) == (10, 15) and abs(pair["e_h_change"] + 0.01) < 1e-12
+
+
+def test_the_plan_has_the_large_run_at_the_committed_point():
+    """The >= 200k-particle point the committed table holds (sigma 0.2, seed 1, 21 across, Re 1)
+    is one the study's own plan runs, so --resume reproduces it rather than another."""
+    from warpsph.analysis.rough_fracture_study import fracture_key, plan
+
+    rows = json.loads(TABLES.read_text())["rows"]
+    large = [r for r in rows if r.get("particles", 0) >= 200_000]
+    assert large
+    planned = {(fracture_key(p), p["reynolds"]) for p in plan()}
+    for r in large:
+        assert (fracture_key(r), r["reynolds_target"]) in planned

@@ -260,8 +260,8 @@ def plan(sigmas=(0.1, 0.2, 0.3), seeds=(1, 2), reynolds=(0.1, 1.0, 10.0, 20.0), 
     """The study's points: every (sigma, seed, Re) at ``n_across`` (Re > 1 only for the seeds in
     ``high_re_seeds``, default all: they cost most, the acoustic step shrinking with the speed),
     and the first seed of each sigma at ``convergence_reynolds`` again at
-    ``convergence_across`` (0: none), the middle sigma's at ``large_across`` instead (the
-    >= 200k-particle run; 0: as the others); those run after the second-lowest Re."""
+    ``convergence_across`` (0: none), the middle sigma's at ``large_across`` and the second-lowest
+    Re instead (the >= 200k-particle run; 0: as the others); those run after the second-lowest Re."""
     top = max(reynolds)
     pts = [dict(relative_std=s, seed=k, reynolds=re, n_across=n_across, **extra)
            for s in sigmas for k in seeds for re in reynolds
@@ -269,7 +269,10 @@ def plan(sigmas=(0.1, 0.2, 0.3), seeds=(1, 2), reynolds=(0.1, 1.0, 10.0, 20.0), 
     if convergence_across:
         middle = sigmas[len(sigmas) // 2]
         after = sorted(reynolds)[1] if len(reynolds) > 1 else top
-        pts += [dict(relative_std=s, seed=seeds[0], reynolds=convergence_reynolds, order=after * (1 + 1e-9),
+        # the large run at the second-lowest Re: the middle sigma's coarse Re 0.1 row did not settle
+        # within 20 windows (the slow start of a rough fracture at low Re), its Re 1 row did
+        pts += [dict(relative_std=s, seed=seeds[0], order=after * (1 + 1e-9),
+                     reynolds=after if (s == middle and large_across) else convergence_reynolds,
                      n_across=large_across if (s == middle and large_across) else convergence_across, **extra)
                 for s in sigmas]
     return pts
