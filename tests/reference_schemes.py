@@ -67,31 +67,17 @@ def delta_plus_gradient(x, m, rho0, kind, h, dx, ratio=0.2, name="gaussian", dim
 
 
 def delta_plus_pc_step(state: State, P, dx, speed_before: float, ratio=0.2, tangential=False):
-    """One delta_plus step: tests/reference_step.pc_step's predictor-corrector with the density
-    diffusion, and Sun's shift -A h U dt grad_sun (the gradient at the predicted positions,
-    with ``tangential`` without its wall-normal part next to walls, ramped next to entry/exit rows) with U = ``speed_before``, the max |v| of the non-wall rows
-    over the steps before this one (the solver's read-back, without a grid rebuild between).
+    """One delta_plus step: tests/reference_step.pc_stages's predictor-corrector with the density
+    diffusion, and Sun's shift -A h U dt grad_sun (the gradient at the predicted positions, with
+    ``tangential`` without its wall-normal part next to walls, ramped next to entry/exit rows)
+    with U = ``speed_before``, the max |v| of the non-wall rows over the steps before this one
+    (the solver's read-back, without a grid rebuild between).
     Returns (new_state, dt, speed_after)."""
-    from reference_step import rates
+    from reference_step import pc_stages
 
     kind = state.kind
     fl = (kind == FLUID)[:, None]
-    dens = (kind == FLUID) | (kind == WALL)
-    vn, an, rn = rates(state, P)
-    dt = float(P.dt) if P.dt is not None else time_step(
-        float(np.max(np.linalg.norm(an[kind == FLUID], axis=1), initial=0.0)), P.h, P.nu, P.c0)
-    h2 = 0.5 * dt
-    xn, drn = state.x, state.drho
-    xs = wrap_positions(np.where(fl, xn + h2 * vn, xn), P.periodic_x)
-    vs = np.where(fl, vn + h2 * an, vn)
-    drs = np.where(dens, drn + h2 * rn, drn)
-    vs, a_s, r_s = rates(state, P, v=vs, x=xs, drho=drs)
-    vc = np.where(fl, vn + h2 * a_s, vs)
-    drc = np.where(dens, drn + h2 * r_s, drn)
-    xc = np.where(fl, xn + h2 * vc, xn)
-    v1 = np.where(fl, 2.0 * vc - vn, vs)
-    dr1 = np.where(dens, 2.0 * drc - drn, drn)
-    x1 = np.where(fl, 2.0 * xc - xn, xn)
+    xs, x1, v1, dr1, dt = pc_stages(state, P)
     grad = delta_plus_gradient(xs, state.m, P.rho0, kind, P.h, dx, ratio, P.kernel, P.dim, P.periodic_x,
                                tangential)
     speed = np.tile([speed_before, 0.0, 0.0], (len(v1), 1))

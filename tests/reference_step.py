@@ -80,14 +80,10 @@ def rates(state: State, params: Params, v=None, x=None, drho=None):
     return v, acc, dr
 
 
-def pc_step(state: State, params: Params):
-    """One predictor-corrector step (Monaghan 1994) per docs/physics.md.
-
-    Fluid particles integrate x, v and drho; WALL particles integrate drho only (fixed
-    position, velocity from the wall model, stored as set at the predicted stage);
-    ENTRY/EXIT/INACTIVE particles are left unchanged (the spec gives them no update).
-    Returns (new_state, dt).
-    """
+def pc_stages(state: State, params: Params):
+    """The predictor-corrector of one step without the shift: (xs, x1, v1, dr1, dt), xs the
+    predicted positions (where the shift's gradient is taken), x1 / v1 / dr1 the state n+1
+    before any shift and the positions' wrap."""
     P = params
     kind = state.kind
     fl = (kind == FLUID)[:, None]
@@ -120,9 +116,23 @@ def pc_step(state: State, params: Params):
     v1 = np.where(fl, 2.0 * vc - vn, vs)
     dr1 = np.where(dens, 2.0 * drc - drn, drn)
     x1 = np.where(fl, 2.0 * xc - xn, xn)
+    return xs, x1, v1, dr1, dt
+
+
+def pc_step(state: State, params: Params):
+    """One predictor-corrector step (Monaghan 1994) per docs/physics.md.
+
+    Fluid particles integrate x, v and drho; WALL particles integrate drho only (fixed
+    position, velocity from the wall model, stored as set at the predicted stage);
+    ENTRY/EXIT/INACTIVE particles are left unchanged (the spec gives them no update).
+    Returns (new_state, dt).
+    """
+    P = params
+    kind = state.kind
+    xs, x1, v1, dr1, dt = pc_stages(state, P)
     if P.shifting:
         grad_c = concentration_gradient(xs, state.m, P.rho0, kind, P.h, P.kernel, P.dim, P.periodic_x)
-        x1 = np.where(fl, x1 + shift(grad_c, v1, dt, P.shifting, P.h, P.shift_max), x1)
+        x1 = np.where((kind == FLUID)[:, None], x1 + shift(grad_c, v1, dt, P.shifting, P.h, P.shift_max), x1)
     x1 = wrap_positions(x1, P.periodic_x)
     new = State(x1, v1, dr1, state.m.copy(), kind.copy(), state.v_wall.copy(),
                 state.time + dt)
