@@ -52,10 +52,16 @@ def build(config: common.KernelConfig):
     return extrapolate_wall_velocity
 
 
-def record(ctx):
-    """The recorded (chunked) launch over every slot; ``ctx``: the solver's context."""
-    return ctx.launcher.record(build(ctx.config), ctx.capacity,
+def _record(ctx, kernel):
+    """The recorded (chunked) launch of a wall-velocity ``kernel`` over every slot (the argument
+    order of both models' kernels); ``ctx``: the solver's context."""
+    return ctx.launcher.record(kernel, ctx.capacity,
                                lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, offset], neighbours=True)
+
+
+def record(ctx):
+    """The recorded launch of the "extrapolated" (Adami) model."""
+    return _record(ctx, build(ctx.config))
 
 
 @functools.lru_cache(maxsize=None)
@@ -142,6 +148,5 @@ def build_second_order(config: common.KernelConfig):
 
 
 def record_second_order(ctx):
-    """The recorded (chunked) launch of the "second_order" model over every slot."""
-    return ctx.launcher.record(build_second_order(ctx.config), ctx.capacity,
-                               lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, offset], neighbours=True)
+    """The recorded launch of the "second_order" model."""
+    return _record(ctx, build_second_order(ctx.config))
