@@ -120,3 +120,55 @@ def test_chunks_run_once_whichever_thread_claims_them():
     with pytest.raises(RuntimeError, match="chunk failed"):
         launch()
     launcher.close()
+
+
+def test_spin_wait_returns_when_the_counter_moves_and_times_out_otherwise():
+    """The native wait (kernels/spin_wait.py) sees a counter that another thread moves while
+    it spins -- it holds no GIL, so that thread runs -- and gives up after its spin time
+    when nothing moves."""
+    import threading
+    import time
+
+    from warpsph.launcher import SpinBoard
+
+    board = SpinBoard(2, spin_us=200_000.0, grace_us=0.0)  # 0.2 s: far longer than the mover needs
+    mover = threading.Thread(target=lambda: (time.sleep(0.01), board.set(1, 5)))
+    t0 = time.perf_counter()
+    mover.start()
+    assert board.wait_while(1, 0)  # returns once slot 1 leaves 0
+    waited = time.perf_counter() - t0
+    mover.join()
+    assert 0.005 < waited < 0.15, waited  # a wait that held the GIL would run its full 0.2 s
+    assert board.values[0] == 0  # slots are separate
+
+    short = SpinBoard(1, spin_us=2_000.0, grace_us=0.0)
+    t0 = time.perf_counter()
+    assert not short.wait_while(0, 0)  # nothing moves it: gives up
+    assert time.perf_counter() - t0 < 0.1
+
+
+@pytest.mark.parametrize("value", ["fast", "-1"])
+def test_spin_time_from_the_environment_is_checked(value, monkeypatch):
+    from warpsph.errors import ParameterError
+    from warpsph.launcher import default_spin_us
+
+    monkeypatch.setenv("WARPSPH_SPIN_US", value)
+    with pytest.raises(ParameterError, match="WARPSPH_SPIN_US"):
+        default_spin_us()
+
+
+def test_spinning_threads_give_the_same_bits_as_sleeping_ones(small_chunks, monkeypatch):
+    """The spin only shortens the wake-ups: chunk c is the same launch into the same reduction
+    slot whichever way its thread waited, so two threads give the same bits spinning or not."""
+    case = warpsph.poiseuille(n_across=10)
+    runs = []
+    for spin in ("0", "500"):
+        monkeypatch.setenv("WARPSPH_SPIN_US", spin)
+        sim = warpsph.Simulation(case, threads=2)
+        assert sim.solver.launcher.spin_us == float(spin)
+        for _ in range(30):
+            sim.step()
+        runs.append({name: getattr(sim.state, name).numpy().copy() for name in STATE})
+        sim.close()
+    for name in STATE:
+        assert np.array_equal(runs[0][name], runs[1][name]), name

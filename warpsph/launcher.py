@@ -12,7 +12,9 @@ number of threads. On CUDA one chunk covers everything.
 launches of a step by name (``Solver(profile=True)``).
 
 Launches are recorded once (``wp.launch(..., record_cmd=True)``) and replayed, which keeps
-the per-step Python overhead to a few microseconds per launch.
+the per-step Python overhead to a few microseconds per launch. After a hand-off the threads
+spin for a while (``spin_us``, ``WARPSPH_SPIN_US``; ``kernels/spin_wait.py``) instead of
+sleeping: a worker for its next chunk, the calling thread for the workers' chunks.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import warp as wp
 
 from . import fpenv
 from .errors import ParameterError
-from .kernels import common
+from .kernels import common, spin_wait
 
 
 def default_threads(device: str) -> int:
@@ -38,6 +40,34 @@ def default_threads(device: str) -> int:
     if env:
         return max(1, int(env))
     return max(1, min(os.cpu_count() or 1, 8))
+
+
+#: How long a thread spins after a hand-off before it sleeps [us]: longer than the gap between
+#: two split passes of a step at a few thousand particles (the streaming passes and the host's
+#: step between them, ~0.1-0.3 ms), so that a run's second core is not put to sleep and woken
+#: twice per step, and short enough that a thread which has nothing more to do soon sleeps.
+DEFAULT_SPIN_US = 500.0
+#: How long a worker goes on spinning once a task has been posted to it [us]: the calling
+#: thread posts, then runs ~5-10 us of Python before its own chunk's native launch releases the
+#: GIL; a worker that came back sooner would block on the GIL and sleep, paying the wake-up it
+#: spun to avoid (``kernels/spin_wait.py``; 10-15 us measured best on 2 KVM cores). The
+#: calling thread's own wait for the workers' chunks needs none: a worker is back in its
+#: native spin ~2 us after it marks its chunk done.
+WORKER_GRACE_US = 15.0
+JOIN_GRACE_US = 0.0
+
+
+def default_spin_us() -> float:
+    env = os.environ.get("WARPSPH_SPIN_US")
+    if env:
+        try:
+            value = float(env)
+        except ValueError:
+            raise ParameterError(f"WARPSPH_SPIN_US must be a number of microseconds (0: never spin); got {env!r}")
+        if not value >= 0.0:
+            raise ParameterError(f"WARPSPH_SPIN_US must be >= 0 microseconds; got {env!r}")
+        return value
+    return DEFAULT_SPIN_US
 
 
 def resolve_pair_lists(choice: str | None, scheme, device: str) -> str:
@@ -71,29 +101,99 @@ MIN_PARTICLES_PER_CHUNK = 4096
 MIN_PARTICLES_PER_NEIGHBOUR_CHUNK = 128
 
 
+class SpinBoard:
+    """Counters that threads wait on by spinning in native code (``kernels/spin_wait.py``), up
+    to ``spin_us`` before they fall back to sleeping; one cache line per slot. A slot is
+    written by one thread and waited on by another (x86 and ARM stores become visible to the
+    spinning reader without a fence; the wait only shortens a wake-up, the locks and queues
+    beside it keep the order)."""
+
+    #: iterations of the wait loop per microsecond on this CPU, measured once per process
+    _per_us: float | None = None
+
+    def __init__(self, slots: int, spin_us: float, grace_us: float):
+        self.spin_us = float(spin_us)
+        stride = spin_wait.SLOT_STRIDE
+        self._board = wp.zeros(slots * stride, dtype=wp.int64, device="cpu")
+        self._seen = wp.zeros(slots * stride, dtype=wp.int64, device="cpu")
+        self._spun = wp.zeros(slots * stride, dtype=wp.int64, device="cpu")
+        self.values = self._board.numpy()[::stride]
+        self._seen_values = self._seen.numpy()[::stride]
+        kernel = spin_wait.wait_kernel()
+        self._iterations = self._calibrate(kernel) if self.spin_us > 0 else 0
+        grace = int(grace_us * SpinBoard._per_us) if self._iterations else 0
+        self._waits = [wp.launch(kernel, dim=1, device="cpu", record_cmd=True,
+                                 inputs=[self._board, self._seen, slot * stride, self._iterations, grace, self._spun])
+                       for slot in range(slots)]
+
+    def _calibrate(self, kernel) -> int:
+        if SpinBoard._per_us is None:
+            probe = wp.zeros(spin_wait.SLOT_STRIDE, dtype=wp.int64, device="cpu")
+            spun = wp.zeros(spin_wait.SLOT_STRIDE, dtype=wp.int64, device="cpu")
+            wp.launch(kernel, dim=1, device="cpu", inputs=[probe, probe, 0, 1000, 0, spun])  # load the module
+            n = 100_000
+            while True:  # long enough (>= 2 ms) that the launch's own cost does not count
+                t0 = time.perf_counter()
+                wp.launch(kernel, dim=1, device="cpu", inputs=[probe, probe, 0, n, 0, spun])
+                elapsed_us = (time.perf_counter() - t0) * 1e6
+                if elapsed_us >= 2000.0 or n >= 1 << 40:
+                    break
+                n *= 4
+            SpinBoard._per_us = n / elapsed_us
+        return max(1, int(self.spin_us * SpinBoard._per_us))
+
+    def set(self, slot: int, value: int) -> None:
+        self.values[slot] = value
+
+    def wait_while(self, slot: int, value: int) -> bool:
+        """Spin while slot holds ``value`` (at most ``spin_us``); True if it changed."""
+        if self._iterations == 0:
+            return self.values[slot] != value
+        self._seen_values[slot] = value
+        self._waits[slot].launch()
+        return self.values[slot] != value
+
+
 class _Worker:
     """A thread that runs the callables put on its queue (a C-level queue: the cheapest
     wake-up Python has; an executor's futures and conditions cost ~10 us more per hand-off).
-    It flushes denormals for good (it only runs kernels; see fpenv)."""
+    After each task it spins on its slot of the board (the number of tasks posted to it) for
+    the board's spin time before it sleeps on the queue. It flushes denormals for good (it only
+    runs kernels; see fpenv)."""
 
-    def __init__(self, name: str):
+    def __init__(self, name: str, board: SpinBoard | None = None, slot: int = 0):
         self._queue = queue.SimpleQueue()
+        self._board = board
+        self._slot = slot
+        self._posted = 0  # tasks put on the queue: written by the posting thread only
         self._thread = threading.Thread(target=self._loop, name=name, daemon=True)
         self._thread.start()
 
     def _loop(self) -> None:
         fpenv.set_flush_to_zero()
+        taken = 0
         while True:
             task = self._queue.get()
+            taken += 1
             if task is None:
                 return
             task()
+            # the next task usually follows within a step: spin for it rather than sleep
+            while self._board is not None and self._board.wait_while(self._slot, taken):
+                task = self._queue.get()  # posted before the count moved: returns at once
+                taken += 1
+                if task is None:
+                    return
+                task()
 
     def start(self, task) -> None:
         self._queue.put(task)
+        self._posted += 1
+        if self._board is not None:
+            self._board.set(self._slot, self._posted)
 
     def stop(self) -> None:
-        self._queue.put(None)
+        self.start(None)
         self._thread.join()
 
 
@@ -103,13 +203,15 @@ class _Claims:
     leave it asleep for milliseconds), only for chunks a worker has started. Chunk c is the
     same launch (and writes the same reduction slot) whichever thread runs it."""
 
-    def __init__(self, commands):
+    def __init__(self, commands, board: SpinBoard | None = None, call: int = 0):
         self.commands = commands
         self.next = itertools.count()  # next() is atomic under the GIL
         self.finished = [threading.Lock() for _ in commands]
         for lock in self.finished:
             lock.acquire()
         self.error = None
+        self.board = board  # slot c: the last call whose chunk c has finished
+        self.call = call
 
     def run(self) -> None:
         n = len(self.commands)
@@ -123,9 +225,17 @@ class _Claims:
                 self.error = e
             finally:
                 self.finished[c].release()
+                if self.board is not None:
+                    self.board.set(c, self.call)
 
     def join(self) -> None:
-        for lock in self.finished:
+        for c, lock in enumerate(self.finished):
+            if self.board is not None:
+                if lock.acquire(blocking=False):
+                    continue
+                # spin for the chunk a worker is finishing (its slot still holds the call
+                # before this one), then sleep on its lock if it is not done by then
+                self.board.wait_while(c, self.call - 1)
             lock.acquire()
         if self.error is not None:
             raise self.error
@@ -138,7 +248,7 @@ class RecordedLaunch:
     (fewer than ``min_per_chunk`` particles a chunk)."""
 
     def __init__(self, kernel, n: int, n_chunks: int, args, device: str, workers,
-                 min_per_chunk: int | None = None):
+                 min_per_chunk: int | None = None, spin_us: float | None = None):
         self.kernel = kernel
         #: the kernel's name (for the phase timer)
         self.name = kernel.func.__name__
@@ -153,6 +263,12 @@ class RecordedLaunch:
                 self.commands.append(
                     wp.launch(kernel, dim=hi - lo, inputs=args(lo, c), device=device, record_cmd=True)
                 )
+        # the calling thread's wait for the workers' chunks: slot c holds the last call whose
+        # chunk c finished (this launch's own board: the same chunk slots in every call)
+        split = bool(workers) and len(self.commands) > 1
+        spin = default_spin_us() if spin_us is None else spin_us
+        self._board = SpinBoard(len(self.commands), spin, JOIN_GRACE_US) if split and spin > 0 else None
+        self._calls = 0
 
     def __call__(self) -> None:
         if not self.workers or len(self.commands) == 1:
@@ -161,7 +277,8 @@ class RecordedLaunch:
         else:
             # the calling thread claims chunks too: one hand-off fewer per launch, and no wait
             # for a worker the scheduler has not woken
-            claims = _Claims(self.commands)
+            self._calls += 1
+            claims = _Claims(self.commands, self._board, self._calls)
             for worker in self.workers[: len(self.commands) - 1]:
                 worker.start(claims.run)
             claims.run()
@@ -169,10 +286,14 @@ class RecordedLaunch:
 
 
 class Launcher:
-    def __init__(self, device: str, threads: int | None = None):
+    def __init__(self, device: str, threads: int | None = None, spin_us: float | None = None):
         self.device = device
         self.threads = default_threads(device) if threads is None else max(1, int(threads))
-        self.workers = [_Worker(f"warpsph-{k}") for k in range(self.threads - 1)]
+        #: how long a thread spins after a hand-off before it sleeps [us] (0: never)
+        self.spin_us = default_spin_us() if spin_us is None else max(0.0, float(spin_us))
+        n_workers = self.threads - 1
+        board = SpinBoard(n_workers, self.spin_us, WORKER_GRACE_US) if n_workers and self.spin_us > 0 else None
+        self.workers = [_Worker(f"warpsph-{k}", board, k) for k in range(n_workers)]
 
     @property
     def n_chunks(self) -> int:
@@ -182,7 +303,7 @@ class Launcher:
         """``kernel`` over n particles in chunks; ``neighbours``: a pass over each particle's
         neighbours, worth splitting at fewer particles (``MIN_PARTICLES_PER_NEIGHBOUR_CHUNK``)."""
         least = MIN_PARTICLES_PER_NEIGHBOUR_CHUNK if neighbours else MIN_PARTICLES_PER_CHUNK
-        return RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.workers, least)
+        return RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.workers, least, self.spin_us)
 
     def close(self) -> None:
         for worker in self.workers:
