@@ -172,3 +172,69 @@ def test_spinning_threads_give_the_same_bits_as_sleeping_ones(small_chunks, monk
         sim.close()
     for name in STATE:
         assert np.array_equal(runs[0][name], runs[1][name]), name
+
+
+def test_chunks_split_the_list_entries_evenly_and_restart_bit_for_bit(small_chunks):
+    """After each list build the neighbour passes' chunks are cut at equal shares of the rows'
+    cost (list length + ROW_COST), not of the slots: the walls sit at the end of the slots and
+    own all their pairs, so an even split is uneven work. The bounds follow from the lists
+    alone, so a run restored from a checkpoint (lists rebuilt from the positions of the last
+    build) takes the same bounds and continues bit for bit on two threads."""
+    from warpsph.solver import ROW_COST
+
+    case = warpsph.poiseuille(n_across=12, body_force=2.0, neighbour_skin=1.0e-9)  # rebuilt every few steps
+
+    def pair_launch(sim):
+        return next(launch for launch in sim.solver.plan.before_dt if launch.name == "rates_morris_pairs")
+
+    ref = warpsph.Simulation(case, threads=2)
+    ref.step()
+    launch = pair_launch(ref)
+    n = launch.n
+    assert launch.bounds != [0, n // 2, n]  # the half lists are not even along the slots
+    cost = ref.solver.context.neighbours.counts.numpy() + ROW_COST
+    lo, mid, hi = launch.bounds
+    assert abs(cost[lo:mid].sum() - cost[mid:hi].sum()) <= 2 * cost.max()
+    for _ in range(59):
+        ref.step()
+    assert ref.solver.grid.builds >= 3
+
+    first = warpsph.Simulation(case, threads=2)
+    for _ in range(30):
+        first.step()
+    arrays, meta = first.checkpoint_state()
+    first.close()
+    resumed = warpsph.Simulation(case, threads=2)
+    resumed.restore_state(arrays, meta)
+    for _ in range(30):
+        resumed.step()
+    assert pair_launch(resumed).bounds == pair_launch(ref).bounds
+    for name in STATE:
+        assert np.array_equal(getattr(resumed.state, name).numpy(), getattr(ref.state, name).numpy()), name
+    ref.close()
+    resumed.close()
+
+
+def test_balance_cuts_at_equal_shares_of_the_cost():
+    import warp as wp
+
+    from warpsph.launcher import Launcher
+
+    @wp.kernel
+    def touch(a: wp.array(dtype=wp.int32), offset: int):
+        i = wp.tid() + offset
+        a[i] = a[i] + 1
+
+    a = wp.zeros(1000, dtype=wp.int32, device="cpu")
+    launcher = Launcher("cpu", 4)
+    launch = launcher.record(touch, 1000, lambda offset, chunk: [a, offset], neighbours=True)
+    assert launch.bounds == [0, 250, 500, 750, 1000]
+    cost = np.ones(1000)
+    cost[:100] = 10.0  # the first 100 rows cost as much as the 900 others
+    launcher.balance(cost)
+    assert launch.bounds[1] < 100 and launch.bounds[2] <= 100 < launch.bounds[3]
+    launch()
+    np.testing.assert_array_equal(a.numpy(), 1)  # every row once, whatever the cut
+    late = launcher.record(touch, 1000, lambda offset, chunk: [a, offset], neighbours=True)
+    assert late.bounds == launch.bounds  # a launch recorded after the balance takes its cut
+    launcher.close()

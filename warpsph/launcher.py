@@ -24,8 +24,10 @@ import os
 import queue
 import threading
 import time
+import weakref
 from collections import defaultdict
 
+import numpy as np
 import warp as wp
 
 from . import fpenv
@@ -245,7 +247,8 @@ class RecordedLaunch:
     """One kernel over [0, n) split into chunks; ``args(offset, chunk)`` gives each chunk's inputs.
 
     Chunk c always writes reduction slot c; fewer chunks than threads are used when n is small
-    (fewer than ``min_per_chunk`` particles a chunk)."""
+    (fewer than ``min_per_chunk`` particles a chunk). The chunks split [0, n) evenly until
+    :meth:`balance` gives them equal shares of a per-row cost instead."""
 
     def __init__(self, kernel, n: int, n_chunks: int, args, device: str, workers,
                  min_per_chunk: int | None = None, spin_us: float | None = None):
@@ -253,22 +256,43 @@ class RecordedLaunch:
         #: the kernel's name (for the phase timer)
         self.name = kernel.func.__name__
         self.workers = workers
+        self.n = n
+        self._args = args
+        self._device = device
         least = MIN_PARTICLES_PER_CHUNK if min_per_chunk is None else min_per_chunk
-        n_chunks = max(1, min(n_chunks, n // max(1, least)))
-        bounds = [n * c // n_chunks for c in range(n_chunks + 1)]
+        self.n_chunks = max(1, min(n_chunks, n // max(1, least)))
+        self._record([n * c // self.n_chunks for c in range(self.n_chunks + 1)])
+        # the calling thread's wait for the workers' chunks: slot c holds the last call whose
+        # chunk c finished (this launch's own board: the same chunk slots in every call)
+        split = bool(workers) and self.n_chunks > 1
+        spin = default_spin_us() if spin_us is None else spin_us
+        self._board = SpinBoard(self.n_chunks, spin, JOIN_GRACE_US) if split and spin > 0 else None
+        self._calls = 0
+
+    def _record(self, bounds: list[int]) -> None:
+        self.bounds = bounds
         self.commands = []
-        for c in range(n_chunks):
+        for c in range(self.n_chunks):
             lo, hi = bounds[c], bounds[c + 1]
             if hi > lo:
                 self.commands.append(
-                    wp.launch(kernel, dim=hi - lo, inputs=args(lo, c), device=device, record_cmd=True)
+                    wp.launch(self.kernel, dim=hi - lo, inputs=self._args(lo, c), device=self._device,
+                              record_cmd=True)
                 )
-        # the calling thread's wait for the workers' chunks: slot c holds the last call whose
-        # chunk c finished (this launch's own board: the same chunk slots in every call)
-        split = bool(workers) and len(self.commands) > 1
-        spin = default_spin_us() if spin_us is None else spin_us
-        self._board = SpinBoard(len(self.commands), spin, JOIN_GRACE_US) if split and spin > 0 else None
-        self._calls = 0
+
+    def balance(self, cumulative_cost) -> None:
+        """Chunk bounds at equal shares of the cost: ``cumulative_cost[i]`` is the cost of rows
+        [0, i) (n + 1 values, non-decreasing). The bounds are a function of the costs alone, so
+        a run stays bit-stable for a given thread count when the costs are (the list lengths
+        after a rebuild are)."""
+        if self.n_chunks == 1:
+            return
+        total = float(cumulative_cost[-1])
+        targets = [total * c / self.n_chunks for c in range(1, self.n_chunks)]
+        inner = np.searchsorted(cumulative_cost, targets).tolist()
+        bounds = [0, *(min(max(int(b), 0), self.n) for b in inner), self.n]
+        if bounds != self.bounds:
+            self._record(bounds)
 
     def __call__(self) -> None:
         if not self.workers or len(self.commands) == 1:
@@ -294,16 +318,41 @@ class Launcher:
         n_workers = self.threads - 1
         board = SpinBoard(n_workers, self.spin_us, WORKER_GRACE_US) if n_workers and self.spin_us > 0 else None
         self.workers = [_Worker(f"warpsph-{k}", board, k) for k in range(n_workers)]
+        self._balanced = weakref.WeakSet()  # the launches that :meth:`balance` re-splits
+        self._cumulative_cost = None  # the costs of the last balance, for launches recorded after it
 
     @property
     def n_chunks(self) -> int:
         return self.threads
 
-    def record(self, kernel, n: int, args, neighbours: bool = False) -> RecordedLaunch:
+    def record(self, kernel, n: int, args, neighbours: bool = False, balanced: bool | None = None) -> RecordedLaunch:
         """``kernel`` over n particles in chunks; ``neighbours``: a pass over each particle's
-        neighbours, worth splitting at fewer particles (``MIN_PARTICLES_PER_NEIGHBOUR_CHUNK``)."""
+        neighbours, worth splitting at fewer particles (``MIN_PARTICLES_PER_NEIGHBOUR_CHUNK``);
+        ``balanced`` (default: ``neighbours``): its cost per row follows the Verlet lists'
+        lengths, so :meth:`balance` splits it."""
         least = MIN_PARTICLES_PER_NEIGHBOUR_CHUNK if neighbours else MIN_PARTICLES_PER_CHUNK
-        return RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.workers, least, self.spin_us)
+        launch = RecordedLaunch(kernel, n, self.n_chunks, args, self.device, self.workers, least, self.spin_us)
+        if (neighbours if balanced is None else balanced) and launch.n_chunks > 1:
+            self._balanced.add(launch)
+            if self._cumulative_cost is not None and len(self._cumulative_cost) == n + 1:
+                launch.balance(self._cumulative_cost)
+        return launch
+
+    @property
+    def balances(self) -> bool:
+        """Whether some launch is split by :meth:`balance` (so that its costs are worth computing)."""
+        return bool(self._balanced)
+
+    def balance(self, row_cost) -> None:
+        """Split the balanced launches at equal shares of ``row_cost`` (one value per row of
+        the particle range, from the Verlet lists: ``Solver.rebuild``)."""
+        if not self._balanced:
+            return
+        cost = np.asarray(row_cost, dtype=np.float64)
+        self._cumulative_cost = np.concatenate(([0.0], np.cumsum(cost)))
+        for launch in list(self._balanced):
+            if launch.n == len(cost):
+                launch.balance(self._cumulative_cost)
 
     def close(self) -> None:
         for worker in self.workers:

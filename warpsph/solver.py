@@ -39,6 +39,8 @@ from .state import Model, State, particle_struct
 #: 3D runs of benchmarks/results.md peak at 1.05-1.2 times the lattice count (plates, duct,
 #: rough fracture at Re 20).
 LIST_HEADROOM = {2: 2.0, 3: 1.5}
+#: ``Solver.row_cost``: a row's own cost in a neighbour pass (its loads and stores), in list entries
+ROW_COST = 1.0
 
 
 def list_capacity(query_over_dx: float, dim: int) -> int:
@@ -226,9 +228,19 @@ class Solver:
                 f"lattice's): the particles have "
                 f"clumped, which means the run is unstable (time step, sound speed) at t = {self.state.time:.6g} s"
             )
+        if self.launcher.balances:
+            self.launcher.balance(self.row_cost())
         self._motion.zero_()
         self._rebuild_needed = False
         self.steps_since_build = 0
+
+    def row_cost(self) -> np.ndarray:
+        """The cost of each particle's row in the neighbour passes, in list entries, for the
+        launcher's chunk bounds: its list's length and the row's own loads and stores. With
+        half lists the lengths differ along the slots (a wall dummy holds all its pairs with
+        fluid, a fluid particle about half of its own), and an even split of the slots gave one
+        thread 4-10 % more work than the other (40 across: 415 against 373 us a pass)."""
+        return self.context.neighbours.counts.numpy().astype(np.float64) + ROW_COST
 
     def update_pressure(self) -> None:
         """Pressures from the current densities (eq. 7)."""

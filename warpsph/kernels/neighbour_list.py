@@ -66,4 +66,4 @@ def build(config: common.KernelConfig):
 def record(ctx):
     return ctx.launcher.record(build(ctx.config), ctx.capacity,
                                lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, offset, chunk],
-                               neighbours=True)
+                               neighbours=True, balanced=False)  # its cost is the grid's cells, not the lists
