@@ -209,6 +209,8 @@ def test_the_schema_is_the_dataclass_fields(table):
         (CASE + RUN + "[guard]\ndt_collapse_fraction = 0\n", r"case\.toml: \[guard\] dt_collapse_fraction must be positive, got 0"),
         (CASE + "[numerics]\ndensity_reinit_every = -1\n" + RUN,
          r"case\.toml: \[numerics\] density_reinit_every must be an integer >= 0 \(steps; 0: never\), got -1"),
+        (CASE + "[numerics]\nreorder_every = -2\n" + RUN,
+         r"case\.toml: \[numerics\] reorder_every must be an integer >= 0 \(grid builds; 0: never\), got -2"),
         (CASE + "[run]\nend_time = 1\nthreads = 0\n", r"case\.toml: \[run\] threads must be >= 1, got 0"),
         (CASE + "[numerics]\nfixed_dt = nan\n" + RUN, r"case\.toml: \[numerics\] fixed_dt must be finite, got nan"),
     ],

@@ -142,6 +142,9 @@ class NumericsParams:
     shift_max_fraction: one step's shift is capped at this fraction of dx.
     density_reinit_every: every this many steps the fluid densities are replaced by the SPH
         sum sum_j m_j W_ij (walls and layers included); 0 (default): never.
+    reorder_every: before every this many grid builds the particle slots are re-sorted along a
+        Morton curve of the grid's cells, so that neighbours in space stay near in memory
+        (``warpsph.slot_order``); 0 (default): never.
 
     The scheme's options left None are filled from the scheme on creation, so an instance
     always holds the values the run uses (``replace(n, scheme=...)`` keeps them: build a
@@ -166,6 +169,7 @@ class NumericsParams:
     shifting_coefficient: float | None = None
     shift_max_fraction: float = 0.1
     density_reinit_every: int = 0
+    reorder_every: int = 0
 
     def __post_init__(self):
         _positive("numerics.dx", self.dx)
@@ -201,6 +205,9 @@ class NumericsParams:
                 or self.density_reinit_every < 0:
             raise ParameterError(f"numerics.density_reinit_every must be an integer >= 0 (steps; 0: never), "
                                  f"got {self.density_reinit_every!r}")
+        if isinstance(self.reorder_every, bool) or not isinstance(self.reorder_every, int) or self.reorder_every < 0:
+            raise ParameterError(f"numerics.reorder_every must be an integer >= 0 (grid builds; 0: never), "
+                                 f"got {self.reorder_every!r}")
         if self.neighbour_skin is not None and (not math.isfinite(self.neighbour_skin) or self.neighbour_skin < 0):
             raise ParameterError(f"numerics.neighbour_skin must be >= 0, got {self.neighbour_skin!r}")
         self.make_scheme()  # a scheme's own checks of its options (ParameterError naming the key)

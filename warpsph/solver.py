@@ -16,13 +16,13 @@ CUDA graphs on the first step.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 import warp as wp
 
-from . import fpenv
+from . import fpenv, slot_order
 from .errors import CapacityError, ParameterError
 from .kernels import common, density, integrate, neighbour_list
 from .launcher import Launcher, PhaseTimer, resolve_pair_lists
@@ -77,6 +77,9 @@ class SolverContext:
     accel_max: tuple
     request_rebuild: Callable[[], None]
     pair_sums: Any = None  # with half lists: the PairSums struct (per-chunk rate sums), else None
+    #: per-slot arrays (capacity long) that a scheme or boundary carries from step to step, so
+    #: that a re-sort of the slots moves them too (``warpsph.slot_order``)
+    slot_arrays: list = field(default_factory=list)
 
 
 class Solver:
@@ -242,6 +245,14 @@ class Solver:
         thread 4-10 % more work than the other (40 across: 415 against 373 us a pass)."""
         return self.context.neighbours.counts.numpy().astype(np.float64) + ROW_COST
 
+    def reorder_slots(self) -> None:
+        """Re-sort the slots along a Morton curve of the grid's cells (``warpsph.slot_order``);
+        the next step rebuilds the grid and lists. ``NumericsParams.reorder_every`` calls it
+        before every that many grid builds."""
+        order = slot_order.morton_order(self.state.x.numpy(), self.state.kind.numpy(), self.grid.query_radius)
+        slot_order.permute_slots(self, order)
+        self._rebuild_needed = True
+
     def update_pressure(self) -> None:
         """Pressures from the current densities (eq. 7)."""
         self._launch_pressure()
@@ -300,6 +311,9 @@ class Solver:
     def _step(self, dt_max: float | None) -> float:
         prof = self.profile
         if self._rebuild_needed:
+            every = self.params.numerics.reorder_every
+            if every and self.grid.builds % every == 0:
+                prof("reorder", self.reorder_slots)
             prof("grid_build", self.rebuild)
         graphs = self._graphs
         if graphs is not None:

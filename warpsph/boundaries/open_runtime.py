@@ -167,6 +167,18 @@ class OpenBoundaryRuntime(Boundary):
         self._volume_factor.fill_(self.volume_factor)
         self._rescale_density()
 
+    def permute_slots(self, new_slot) -> None:
+        """The free-slot stack and the pending requests hold slot indices: map them (the stack
+        keeps its order, so the next particles created take the same free slots as before, in
+        their new places)."""
+        for name in ("free_list", "request_parent"):
+            array = getattr(self.slots, name)
+            values = array.numpy()
+            valid = (values >= 0) & (values < len(new_slot))
+            mapped = values.copy()
+            mapped[valid] = new_slot[values[valid]]
+            array.assign(mapped.astype(np.int32))
+
     def checkpoint_state(self) -> tuple[dict, dict]:
         arrays = {name: getattr(self.slots, name).numpy().copy() for name in _CHECKPOINTED}
         meta = {"created": self.created, "removed": self.removed, "free_slots": self.free_slots,

@@ -10,7 +10,10 @@ contributes
 * :meth:`Boundary.after_step`: host-side work after the corrector (readbacks, errors,
   ``request_rebuild()``), outside the graphs;
 * :meth:`Boundary.checkpoint_state` / :meth:`Boundary.restore_state`: what it needs to
-  continue bit for bit, as plain numpy arrays and JSON types.
+  continue bit for bit, as plain numpy arrays and JSON types;
+* :meth:`Boundary.permute_slots`: where it holds slot indices, their new values after a
+  re-sort of the slots (``warpsph.slot_order``); its per-slot arrays, if any, go in
+  ``SolverContext.slot_arrays``.
 """
 
 from __future__ import annotations
@@ -38,3 +41,7 @@ class Boundary(ABC):
     @abstractmethod
     def restore_state(self, arrays: dict, meta: dict) -> None:
         """Put :meth:`checkpoint_state` output back (on a boundary built from the same set-up)."""
+
+    def permute_slots(self, new_slot) -> None:
+        """The slots were re-sorted: the particle in slot s is now in ``new_slot[s]`` (numpy).
+        A boundary that stores slot indices maps them; the default stores none."""

@@ -80,6 +80,7 @@ def make_transport(ctx):
     t = transport_struct(k.scalar)()
     t.accel = wp.zeros(ctx.capacity, dtype=k.vec3, device=ctx.device)
     t.offset = wp.zeros(ctx.capacity, dtype=k.vec3, device=ctx.device)
+    ctx.slot_arrays.extend([t.accel, t.offset])  # both carried to the next step
     return t
 
 
