@@ -1,13 +1,16 @@
 """What the order of the particle slots costs: the full step of the periodic Poiseuille case
-with its slots in the builder's order (rows of the lattice), in a random order, and sorted by
-hash-grid cell along a Morton (Z-order) curve, measured in one process, alternating.
+with its slots in the builder's order (rows of the lattice), in a random order, sorted by
+hash-grid cell along a Morton (Z-order) curve, and in a random order that the run re-sorts
+itself (``numerics.reorder_every``, ``warpsph.slot_order``), measured in one process,
+alternating; and what one re-sort costs.
 
 A random order is what slot order degrades towards when particles mix (or open boundaries
-recycle slots); the Morton order is what a periodic re-sort (issue 14, item 3) would restore.
-The gap between the first two bounds what a re-sort can win for this case; the third shows
-whether a sort beats the lattice's own row order.
+recycle slots); the re-sort restores the Morton order. The gap between the first two bounds
+what a re-sort can win for this case; the third shows whether a sort beats the lattice's own
+row order.
 
     python benchmarks/memory_order.py                      # 160 and 320 across, 2 threads
+    python benchmarks/memory_order.py --dim 3 --across 20 30   # the 3D plates
     python benchmarks/memory_order.py --across 80 --threads 1 --no-record
 """
 
@@ -30,21 +33,13 @@ sys.path.insert(0, str(HERE.parent))
 from common import append_results  # noqa: E402
 
 
-def morton_order(x: np.ndarray, cell: float) -> np.ndarray:
-    """Slot order along a Z-order curve of the cells of side ``cell`` (2D or 3D positions)."""
-    c = np.floor((x - x.min(axis=0)) / cell).astype(np.uint64)
-    key = np.zeros(len(x), dtype=np.uint64)
-    for bit in range(21):
-        for axis in range(x.shape[1]):
-            key |= ((c[:, axis] >> np.uint64(bit)) & np.uint64(1)) << np.uint64(bit * x.shape[1] + axis)
-    return np.argsort(key, kind="stable")
-
-
 def permuted(case, order: np.ndarray):
+    """The case with its particles in ``order`` (every per-particle array of the builder's set)."""
     p = case.particles
-    particles = dataclasses.replace(p, position=p.position[order], kind=p.kind[order], volume=p.volume[order],
-                                    velocity=p.velocity[order], wall_velocity=p.wall_velocity[order])
-    return dataclasses.replace(case, particles=particles)
+    n = len(p.position)
+    moved = {f.name: getattr(p, f.name)[order] for f in dataclasses.fields(p)
+             if isinstance(getattr(p, f.name), np.ndarray) and len(getattr(p, f.name)) == n}
+    return dataclasses.replace(case, particles=dataclasses.replace(p, **moved))
 
 
 def main(argv=None) -> int:
@@ -53,26 +48,42 @@ def main(argv=None) -> int:
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--rounds", type=int, default=3)
     p.add_argument("--seconds", type=float, default=3.0, help="per measurement")
+    p.add_argument("--dim", type=int, choices=(2, 3), default=2, help="3: the 3D plates (periodic in x and y)")
+    p.add_argument("--length-gaps", type=float, default=None,
+                   help="with --dim 3: the periodic box's side in gaps (default: the shortest the images allow)")
+    p.add_argument("--reorder-every", type=int, default=20, help="the self-sorting run's numerics.reorder_every")
     p.add_argument("--no-record", action="store_true")
     args = p.parse_args(argv)
 
     import warpsph
+    from warpsph.cases import poiseuille_3d
+    from warpsph.slot_order import morton_order
 
-    lines = [f"Periodic Poiseuille, fp32, default scheme, {args.threads} thread(s); M particle-steps/s, median "
+    box = f", box side {args.length_gaps:g} gaps" if args.dim == 3 and args.length_gaps else ""
+    lines = [f"Periodic Poiseuille{' (3D plates' + box + ')' if args.dim == 3 else ''}, fp32, default scheme, {args.threads} thread(s); M particle-steps/s, median "
              f"of {args.rounds} alternating rounds of >= {args.seconds:g} s (after 10 steps of warm-up); load average "
              f"at the start {os.getloadavg()[0]:.1f}.", "",
-             "| across | particles | builder order | random order | Morton order of grid cells | random / builder | "
-             "Morton / builder |", "|---|---|---|---|---|---|---|"]
+             "| dim | across | particles | builder order | random order | Morton order of grid cells | random, "
+             f"re-sorted by the run (reorder_every = {args.reorder_every}) | random / builder | Morton / builder | "
+             "re-sorted / builder | one re-sort [ms] |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     cpu_lines = ["", "The same runs per second of CPU time (all threads; `time.process_time`), which the load moves "
-                 "less:", "", "| across | builder order | random order | Morton order | random / builder | "
-                 "Morton / builder |", "|---|---|---|---|---|---|"]
+                 "less:", "", "| dim | across | builder order | random order | Morton order | re-sorted | random / builder | "
+                 "Morton / builder | re-sorted / builder |", "|---|---|---|---|---|---|---|---|---|"]
     for across in args.across:
-        case = warpsph.poiseuille(n_across=across)
-        x = case.particles.position[:, :2]
+        if args.dim == 3:
+            length = None if args.length_gaps is None else args.length_gaps * 1.0e-3
+            case = poiseuille_3d(n_across=across, length=length)
+        else:
+            case = warpsph.poiseuille(n_across=across)
+        x = case.particles.position
         cell = case.params.support_radius + case.params.neighbour_skin
-        orders = {"builder": np.arange(len(x)), "random": np.random.default_rng(0).permutation(len(x)),
-                  "morton": morton_order(x, cell)}
+        random = np.random.default_rng(0).permutation(len(x))
+        orders = {"builder": np.arange(len(x)), "random": random,
+                  "morton": morton_order(x, case.particles.kind, cell)}
         sims = {name: warpsph.Simulation(permuted(case, o), threads=args.threads) for name, o in orders.items()}
+        resorting = dataclasses.replace(permuted(case, random), params=dataclasses.replace(
+            case.params, numerics=dataclasses.replace(case.params.numerics, reorder_every=args.reorder_every)))
+        sims["resorted"] = warpsph.Simulation(resorting, threads=args.threads)
         for sim in sims.values():
             for _ in range(10):
                 sim.step()
@@ -88,18 +99,29 @@ def main(argv=None) -> int:
                 cpu_rates[name].append(sim.n_particles * steps / (time.process_time() - cpu0))
         med = {name: statistics.median(r) for name, r in rates.items()}
         cpu = {name: statistics.median(r) for name, r in cpu_rates.items()}
-        print(across, {k: f"{v / 1e6:.3f}" for k, v in med.items()}, flush=True)
-        lines.append(f"| {across} | {sims['builder'].n_particles} | {med['builder'] / 1e6:.3f} | "
-                     f"{med['random'] / 1e6:.3f} | {med['morton'] / 1e6:.3f} | {med['random'] / med['builder']:.2f} | "
-                     f"{med['morton'] / med['builder']:.2f} |")
-        cpu_lines.append(f"| {across} | {cpu['builder'] / 1e6:.3f} | {cpu['random'] / 1e6:.3f} | {cpu['morton'] / 1e6:.3f} | "
-                         f"{cpu['random'] / cpu['builder']:.2f} | {cpu['morton'] / cpu['builder']:.2f} |")
+        solver = sims["resorted"].solver
+        t0 = time.perf_counter()
+        for _ in range(3):
+            solver.reorder_slots()
+            solver.rebuild()
+        sort_ms = (time.perf_counter() - t0) / 3 * 1e3
+        print(args.dim, across, {k: f"{v / 1e6:.3f}" for k, v in med.items()}, f"re-sort {sort_ms:.1f} ms", flush=True)
+        b = med["builder"]
+        lines.append(f"| {args.dim} | {across} | {sims['builder'].n_particles} | {b / 1e6:.3f} | "
+                     f"{med['random'] / 1e6:.3f} | {med['morton'] / 1e6:.3f} | {med['resorted'] / 1e6:.3f} | "
+                     f"{med['random'] / b:.2f} | {med['morton'] / b:.2f} | {med['resorted'] / b:.2f} | "
+                     f"{sort_ms:.1f} |")
+        c = cpu["builder"]
+        cpu_lines.append(f"| {args.dim} | {across} | {c / 1e6:.3f} | {cpu['random'] / 1e6:.3f} | "
+                         f"{cpu['morton'] / 1e6:.3f} | {cpu['resorted'] / 1e6:.3f} | {cpu['random'] / c:.2f} | "
+                         f"{cpu['morton'] / c:.2f} | {cpu['resorted'] / c:.2f} |")
         for sim in sims.values():
             sim.close()
     table = "\n".join(lines + cpu_lines)
     print(table)
     if not args.no_record:
-        append_results("Slot order: builder, random and Morton order (benchmarks/memory_order.py)", table)
+        append_results("Slot order: builder, random, Morton order and the run's own re-sort "
+                       "(benchmarks/memory_order.py)", table)
     return 0
 
 
