@@ -22,14 +22,13 @@ from typing import Any, Callable
 import numpy as np
 import warp as wp
 
-from . import fpenv, slot_order
+from . import fpenv, slot_order, solver_checkpoint
 from .errors import CapacityError, ParameterError
 from .kernels import common, density, integrate, neighbour_list
 from .launcher import Launcher, PhaseTimer, resolve_pair_lists
 from .neighbours import NeighbourGrid
 from .resolved import ResolvedParams
 from .state import Model, State, particle_struct
-
 
 #: Verlet-list capacity over the neighbours of a uniform lattice at spacing dx within the query
 #: radius, per dimension: enough that only a collapse of the particle distribution (an
@@ -360,69 +359,12 @@ class Solver:
 
     # -- checkpoints ------------------------------------------------------------------------
     def checkpoint_state(self) -> tuple[dict, dict]:
-        """(arrays, meta): everything a step reads, so that :meth:`restore_state` on a fresh
-        Solver of the same set-up continues bit for bit. Arrays: ``state.*``, ``model.*``,
-        the build snapshot and reductions ``solver.*``, each boundary's ``boundary.<name>.*``;
-        meta: plain JSON types."""
-        arrays = {f"state.{k}": v for k, v in self.state.to_arrays().items()}
-        arrays["model.mass"] = self.model.mass.numpy().copy()
-        arrays["model.wall_velocity"] = self.model.wall_velocity.numpy().copy()
-        arrays["model.wall_offset"] = self.model.wall_offset.numpy().copy()
-        arrays["solver.x_at_build"] = self.x_at_build.numpy().copy()
-        arrays["solver.reductions"] = self.reductions.numpy().copy()
-        boundaries = {}
-        for b in self.boundaries:
-            b_arrays, boundaries[b.name] = b.checkpoint_state()
-            arrays.update({f"boundary.{b.name}.{k}": v for k, v in b_arrays.items()})
-        meta = {"time": self.state.time, "step": self.state.step, "rebuild_needed": bool(self._rebuild_needed),
-                "steps_since_build": int(self.steps_since_build), "last_dt": float(self.last_dt),
-                "accel_max": float(self.accel_max), "speed_max": float(self.speed_max),
-                "grid_builds": int(self.grid.builds), "precision": self.params.numerics.precision,
-                "capacity": self.model.capacity, "boundaries": boundaries}
-        return arrays, meta
+        """(arrays, meta): everything a step reads (``warpsph.solver_checkpoint``)."""
+        return solver_checkpoint.checkpoint_state(self)
 
     def restore_state(self, arrays: dict, meta: dict) -> None:
-        """Put :meth:`checkpoint_state` output back (this Solver must be freshly built from
-        the same set-up, with the same boundaries attached)."""
-        if meta.get("capacity") != self.model.capacity:
-            raise ParameterError(f"checkpoint capacity {meta.get('capacity')} != this case's {self.model.capacity}")
-        if meta.get("precision") != self.params.numerics.precision:
-            raise ParameterError(f"checkpoint precision {meta.get('precision')} != {self.params.numerics.precision}")
-        saved = meta.get("boundaries", {})
-        have = {b.name for b in self.boundaries}
-        if have != set(saved):
-            raise ParameterError(f"checkpoint has boundary state for {sorted(saved)}, this case has {sorted(have)}")
-
-        def put(target, src):
-            wp.copy(target, wp.array(np.asarray(src), dtype=target.dtype, device=target.device))
-
-        self.state.load_arrays({k[len("state."):]: v for k, v in arrays.items() if k.startswith("state.")})
-        put(self.model.mass, arrays["model.mass"])
-        put(self.model.wall_velocity, arrays["model.wall_velocity"])
-        if "model.wall_offset" in arrays:  # checkpoints written before the field existed: the case's own
-            put(self.model.wall_offset, arrays["model.wall_offset"])
-        for b in self.boundaries:
-            prefix = f"boundary.{b.name}."
-            b.restore_state({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)}, saved[b.name])
-        if meta["rebuild_needed"]:
-            self._rebuild_needed = True
-        else:
-            # Rebuild the grid (and the neighbour lists with it) from the positions of the last
-            # build: the structures the uninterrupted run holds. The wrap at a build is the
-            # identity on these already wrapped positions.
-            put(self.state.x, arrays["solver.x_at_build"])
-            self.rebuild()
-            put(self.state.x, arrays["state.x"])
-        put(self.x_at_build, arrays["solver.x_at_build"])
-        put(self.reductions, arrays["solver.reductions"])
-        self.state.time = float(meta["time"])
-        self.state.step = int(meta["step"])
-        self.steps_since_build = int(meta["steps_since_build"])
-        self.last_dt = float(meta["last_dt"])
-        self.accel_max = float(meta["accel_max"])
-        self.speed_max = float(meta["speed_max"])
-        self.grid.builds = int(meta["grid_builds"])
-        self._evaluation_carried = False  # not checkpointed: a one-evaluation plan evaluates at the restored state
+        """Put :meth:`checkpoint_state` output back (on a fresh Solver of the same set-up)."""
+        solver_checkpoint.restore_state(self, arrays, meta)
 
     # -- diagnostics ------------------------------------------------------------------------
     def interactions_per_evaluation(self) -> int:
