@@ -15,6 +15,8 @@ from warpsph.errors import ParameterError
 from warpsph.kinds import FLUID, INACTIVE
 from warpsph.slot_order import morton_order, permute_slots
 
+from restarts import resumed_run
+
 STATE = ("x", "v", "drho")
 
 
@@ -105,15 +107,7 @@ def test_restart_with_resorting_is_bit_for_bit():
     ref = warpsph.Simulation(case, threads=2)
     for _ in range(50):
         ref.step()
-    first = warpsph.Simulation(case, threads=2)
-    for _ in range(25):
-        first.step()
-    arrays, meta = first.checkpoint_state()
-    first.close()
-    resumed = warpsph.Simulation(case, threads=2)
-    resumed.restore_state(arrays, meta)
-    for _ in range(25):
-        resumed.step()
+    resumed = resumed_run(case, 2, 25, 25)
     for name in ("x", "v", "drho", "pressure", "id"):
         assert np.array_equal(getattr(resumed.state, name).numpy(), getattr(ref.state, name).numpy()), name
     ref.close()

@@ -180,6 +180,7 @@ def test_chunks_split_the_list_entries_evenly_and_restart_bit_for_bit(small_chun
     own all their pairs, so an even split is uneven work. The bounds follow from the lists
     alone, so a run restored from a checkpoint (lists rebuilt from the positions of the last
     build) takes the same bounds and continues bit for bit on two threads."""
+    from restarts import resumed_run
     from warpsph.solver import ROW_COST
 
     case = warpsph.poiseuille(n_across=12, body_force=2.0, neighbour_skin=1.0e-9)  # rebuilt every few steps
@@ -199,15 +200,7 @@ def test_chunks_split_the_list_entries_evenly_and_restart_bit_for_bit(small_chun
         ref.step()
     assert ref.solver.grid.builds >= 3
 
-    first = warpsph.Simulation(case, threads=2)
-    for _ in range(30):
-        first.step()
-    arrays, meta = first.checkpoint_state()
-    first.close()
-    resumed = warpsph.Simulation(case, threads=2)
-    resumed.restore_state(arrays, meta)
-    for _ in range(30):
-        resumed.step()
+    resumed = resumed_run(case, 2, 30, 30)
     assert pair_launch(resumed).bounds == pair_launch(ref).bounds
     for name in STATE:
         assert np.array_equal(getattr(resumed.state, name).numpy(), getattr(ref.state, name).numpy()), name
