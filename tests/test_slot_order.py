@@ -7,6 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from restarts import resumed_run
 
 import warpsph
 from warpsph.boundaries.open import InletProfile
@@ -14,8 +15,6 @@ from warpsph.cases.open_channel import open_channel
 from warpsph.errors import ParameterError
 from warpsph.kinds import FLUID, INACTIVE
 from warpsph.slot_order import morton_order, permute_slots
-
-from restarts import resumed_run
 
 STATE = ("x", "v", "drho")
 

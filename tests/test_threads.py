@@ -181,6 +181,7 @@ def test_chunks_split_the_list_entries_evenly_and_restart_bit_for_bit(small_chun
     alone, so a run restored from a checkpoint (lists rebuilt from the positions of the last
     build) takes the same bounds and continues bit for bit on two threads."""
     from restarts import resumed_run
+
     from warpsph.solver import ROW_COST
 
     case = warpsph.poiseuille(n_across=12, body_force=2.0, neighbour_skin=1.0e-9)  # rebuilt every few steps
