@@ -23,6 +23,7 @@ import argparse
 import json
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -216,10 +217,14 @@ def mean_fluid_neighbours(app) -> float | None:
 # -- the comparison that throughput.py --peer pysph runs -------------------------------------
 
 def compare(args, run_worker, record=None) -> int:
-    """warpsph, PySPH, warpsph at one resolution in one run; print and record the table."""
+    """warpsph, PySPH, warpsph at one resolution in one run (``--peer-rounds`` N: N PySPH runs,
+    each between two warpsph runs, 2N + 1 runs in all); print and record the table. Each PySPH
+    run's ratio is to the mean of the warpsph runs on either side of it; with several rounds
+    the median ratio is the figure (the machine's load moves single runs by 10-20 %)."""
     across = args.across[0] if len(args.across) == 1 else 40
     precision = args.precision[0] if len(args.precision) == 1 else "fp32"
     threads = args.peer_threads
+    rounds = max(1, getattr(args, "peer_rounds", 1))
     venv = Path(args.peer_venv).expanduser() if args.peer_venv else DEFAULT_VENV
     versions = ensure_venv(venv)
     print(f"PySPH {versions['pysph']} in {venv}; compiling the example (cached after the first run)", flush=True)
@@ -228,7 +233,7 @@ def compare(args, run_worker, record=None) -> int:
     spec = {"min_steps": args.min_steps, "min_seconds": args.min_seconds, "across": across,
             "precision": precision, "threads": threads}
     runs = []
-    for label in ("warpsph", "pysph", "warpsph"):
+    for label in ["warpsph", *(["pysph", "warpsph"] * rounds)]:
         if label == "pysph":
             r = run_pysph(venv, across, steps=args.peer_steps, threads=threads)
             rate = particle_steps_per_s(r["total_particles"], r["steps"], r["seconds"])
@@ -239,8 +244,9 @@ def compare(args, run_worker, record=None) -> int:
         counted = " counting periodic copies" if label == "pysph" else ""
         print(f"{label:8s}: {rate / 1e6:.3f} M particle-steps/s{counted} ({r['steps']} steps, {r['seconds']:.2f} s)",
               flush=True)
-    summary = summarise([runs[0][1]["particle_steps_per_s"], runs[2][1]["particle_steps_per_s"]], runs[1][1])
-    table = results_table(runs, summary, versions, across, precision, threads, load_before)
+    summaries = [summarise([runs[2 * k][1]["particle_steps_per_s"], runs[2 * k + 2][1]["particle_steps_per_s"]],
+                           runs[2 * k + 1][1]) for k in range(rounds)]
+    table = results_table(runs, summaries, versions, across, precision, threads, load_before)
     print(table)
     if not args.no_record:
         if record is None:
@@ -249,7 +255,10 @@ def compare(args, run_worker, record=None) -> int:
     return 0
 
 
-def results_table(runs, summary, versions, across, precision, threads, load_before) -> str:
+def results_table(runs, summaries, versions, across, precision, threads, load_before) -> str:
+    """``summaries``: one :func:`summarise` per PySPH run (runs 2, 4, ...), or a single one."""
+    if isinstance(summaries, dict):
+        summaries = [summaries]
     peer = runs[1][1]
     arrays = ", ".join(f"{name} {real} + {total - real} copies" for name, (real, total) in peer["arrays"].items())
     nbrs = peer.get("fluid_neighbours")
@@ -271,6 +280,7 @@ def results_table(runs, summary, versions, across, precision, threads, load_befo
     ]
     for i, (label, r) in enumerate(runs, 1):
         if label == "pysph":
+            summary = summaries[(i - 2) // 2]
             parts = f"{r['real_particles']} ({r['total_particles']} with periodic copies)"
             rate = (f"{summary['pysph_real'] / 1e6:.3f} ({summary['pysph_with_copies'] / 1e6:.3f} counting the "
                     "copies)")
@@ -278,9 +288,18 @@ def results_table(runs, summary, versions, across, precision, threads, load_befo
         else:
             parts, rate, name = str(r["particles"]), f"{r['particle_steps_per_s'] / 1e6:.3f}", "warpsph"
         lines.append(f"| {i} | {name} | {parts} | {r['steps']} | {r['seconds']:.2f} | {rate} |")
-    lines += ["", f"warpsph (mean of runs 1 and 3, which differ by {summary['warpsph_spread']:.0%}) / PySPH: "
-              f"**{summary['ratio_with_copies']:.2f}x** counting PySPH's periodic copies as issue 14 did, "
-              f"{summary['ratio_real']:.2f}x counting only its real particles."]
+    lines.append("")
+    for k, summary in enumerate(summaries):
+        lines.append(f"warpsph (mean of runs {2 * k + 1} and {2 * k + 3}, which differ by "
+                     f"{summary['warpsph_spread']:.0%}) / PySPH (run {2 * k + 2}): "
+                     f"**{summary['ratio_with_copies']:.2f}x** counting PySPH's periodic copies as issue 14 did, "
+                     f"{summary['ratio_real']:.2f}x counting only its real particles.")
+    if len(summaries) > 1:
+        with_copies = sorted(s["ratio_with_copies"] for s in summaries)
+        real = sorted(s["ratio_real"] for s in summaries)
+        lines += ["", f"Median of the {len(summaries)} rounds: **{statistics.median(with_copies):.2f}x** counting "
+                  f"the copies (range {with_copies[0]:.2f}-{with_copies[-1]:.2f}), "
+                  f"{statistics.median(real):.2f}x counting real particles."]
     return "\n".join(lines)
 
 

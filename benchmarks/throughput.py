@@ -13,6 +13,7 @@ process so that peak memory is per configuration.
     python benchmarks/throughput.py --across 40 --baseline HEAD~3
     python benchmarks/throughput.py --baseline 6631c27 --interleave 4   # + alternating pairs
     python benchmarks/throughput.py --peer pysph            # warpsph, PySPH, warpsph (peer_pysph.py)
+    python benchmarks/throughput.py --peer pysph --peer-rounds 5   # 5 PySPH runs between 6 warpsph runs
     python benchmarks/throughput.py --dim 3                 # 3D plates beside 2D (throughput_3d.py)
     python benchmarks/throughput.py --pair-lists full       # this tree on full Verlet lists
 
@@ -167,6 +168,8 @@ def main(argv=None) -> int:
     p.add_argument("--peer-venv", default=None, help="PySPH's scratch venv (default ~/.cache/warpsph-peers/pysph)")
     p.add_argument("--peer-steps", type=int, default=500, help="PySPH steps timed after its warm-up")
     p.add_argument("--peer-threads", type=int, default=2, help="threads for both codes in --peer")
+    p.add_argument("--peer-rounds", type=int, default=1,
+                   help="with --peer: this many PySPH runs, each between two warpsph runs (the median ratio)")
     p.add_argument("--dim", type=int, choices=(2, 3), default=2,
                    help="3: the 3D plates (periodic in x and y) per kernel beside the 2D channel, in alternating runs")
     p.add_argument("--kernels", nargs="+", default=["wendland_c2", "gaussian"], help="with --dim 3: the 3D kernels")

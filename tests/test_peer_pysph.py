@@ -106,6 +106,32 @@ def test_compare_interleaves_and_records(monkeypatch):
     assert "differ by 18%" in table
 
 
+def test_rounds_alternate_and_take_the_median(monkeypatch):
+    """--peer-rounds 3: warpsph / PySPH / warpsph / PySPH / warpsph / PySPH / warpsph; each PySPH
+    run against the mean of its two neighbours, and the median of the three ratios."""
+    calls, recorded = [], []
+    versions = {"pysph": "1.0b2", "compyle": "0.9.1", "cython": "3.3.2", "numpy": "2.4.6", "mako": "1.4.3"}
+    monkeypatch.setattr(peer_pysph, "ensure_venv", lambda venv: versions)
+    monkeypatch.setattr(peer_pysph, "run_pysph", lambda venv, across, steps, warmup=20, threads=2:
+                        calls.append("pysph") or fake_peer(steps))
+    rates = iter([1.0e6, 1.2e6, 1.4e6, 1.0e6])  # round ratios (with copies, 5e5): 2.2, 2.6, 2.4
+
+    def run_worker(spec):
+        calls.append("warpsph")
+        rate = next(rates)
+        return {"particles": 1920, "steps": 100, "seconds": 1920 * 100 / rate, "particle_steps_per_s": rate}
+
+    args = argparse.Namespace(across=[40], precision=["fp32"], peer_threads=2, peer_venv=None, peer_steps=1000,
+                              min_steps=30, min_seconds=3.0, no_record=False, peer_rounds=3)
+    assert peer_pysph.compare(args, run_worker, record=lambda title, body: recorded.append(body)) == 0
+    assert calls == ["pysph"] + ["warpsph", "pysph"] * 3 + ["warpsph"]
+    (table,) = recorded
+    for ratio in ("2.20x", "2.60x", "2.40x"):
+        assert f"**{ratio}** counting PySPH's periodic copies" in table
+    assert "Median of the 3 rounds: **2.40x** counting the copies (range 2.20-2.60)" in table
+    assert "| 7 | warpsph |" in table
+
+
 def test_throughput_peer_option_calls_compare(monkeypatch):
     seen = {}
     monkeypatch.setattr(peer_pysph, "compare", lambda args, run_worker: seen.update(args=args, rw=run_worker) or 0)
