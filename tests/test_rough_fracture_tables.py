@@ -41,3 +41,41 @@ def test_the_plan_has_the_large_run_at_the_committed_point():
     planned = {(fracture_key(p), p["reynolds"]) for p in plan()}
     for r in large:
         assert (fracture_key(r), r["reynolds_target"]) in planned
+
+
+def test_resume_continues_each_fracture_from_its_saved_state(tmp_path, monkeypatch):
+    """Each fracture's last steady state is kept under OUT/states/, so that a resumed study
+    continues its next point from it, as the uninterrupted run would; a point that fails
+    drops it, so that the next one starts afresh, as it would have."""
+    import numpy as np
+
+    from warpsph.analysis import rough_fracture_study as study
+    from warpsph.errors import InstabilityError
+
+    calls = []
+
+    def fake_point(point, start=None, threads=None, log=None):
+        calls.append((point["relative_std"], point["reynolds"], None if start is None else start["re_sph"]))
+        if point["reynolds"] == 20.0:
+            raise InstabilityError("unstable")
+        n = 4
+        row = {"relative_std": point["relative_std"], "seed": point["seed"], "reynolds_target": point["reynolds"],
+               "n_across": point["n_across"], "steady": True, "error": ""}
+        state = {"x": np.full((n, 3), point["reynolds"]), "v": np.zeros((n, 3)), "drho": np.zeros(n),
+                 "point": dict(point), "body_force": 1.0, "bulk_modulus": 1.0, "re_sph": point["reynolds"],
+                 "speed_max": 0.1}
+        return row, state
+
+    monkeypatch.setattr(study, "study_point", fake_point)
+    monkeypatch.setattr(study, "write_tables", lambda rows, out_dir, stem="rough_fracture": {"rows": rows})
+    points = study.plan((0.1, 0.2), (1,), (1.0, 10.0, 20.0), 10, 0)
+    first = [p for p in points if p["reynolds"] == 1.0]
+    rows = study.run_study(first, tmp_path, log=None)["rows"]
+    assert calls == [(0.1, 1.0, None), (0.2, 1.0, None)]
+    saved = study.load_state(tmp_path, (0.1, 1, 10))
+    assert saved["re_sph"] == 1.0 and np.array_equal(saved["x"], np.full((4, 3), 1.0))
+    calls.clear()
+    study.run_study(points, tmp_path, log=None, rows=rows)
+    # the Re 1 rows are kept; Re 10 continues from the saved Re 1 states, Re 20 from Re 10's
+    assert calls == [(0.1, 10.0, 1.0), (0.2, 10.0, 1.0), (0.1, 20.0, 10.0), (0.2, 20.0, 10.0)]
+    assert not study.state_path(tmp_path, (0.1, 1, 10)).exists()  # the failed Re 20 point dropped it

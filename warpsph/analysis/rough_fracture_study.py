@@ -18,13 +18,16 @@ steady state (positions, velocities and the pressure scaled by the ratio of the 
 force chosen from its permeability, so that the Re reached is near the target; the first
 from the local cubic law's field at the Reynolds equation's body force), which removes most
 of the start-up; the result does not depend on it (the run goes on until q is steady). The table is rewritten after every
-point, so a stopped study keeps what it finished. Each row states its resolution.
+point, so a stopped study keeps what it finished, and each fracture's last steady state is kept
+beside it (``OUT/states/``), so that ``--resume`` continues a fracture as the uninterrupted run
+would have. Each row states its resolution.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 import time
@@ -218,6 +221,34 @@ def markdown_tables(result: dict) -> str:
     return "\n".join(lines)
 
 
+#: the folder (under the study's) of each fracture's last steady state
+STATE_DIR = "states"
+
+
+def state_path(out_dir, key: tuple) -> Path:
+    sigma, seed, across = key
+    return Path(out_dir) / STATE_DIR / f"sigma{sigma:g}_seed{seed}_across{across}.npz"
+
+
+def save_state(out_dir, state: dict) -> None:
+    """A point's final state (:func:`study_point`), for the next point of its fracture."""
+    path = state_path(out_dir, fracture_key(state["point"]))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    meta = {k: v for k, v in state.items() if k not in ("x", "v", "drho")}
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        np.savez(f, x=state["x"], v=state["v"], drho=state["drho"], meta=json.dumps(meta))
+
+
+def load_state(out_dir, key: tuple) -> dict | None:
+    path = state_path(out_dir, key)
+    if not path.exists():
+        return None
+    with np.load(path) as data:
+        state = json.loads(str(data["meta"]))
+        state.update(x=data["x"], v=data["v"], drho=data["drho"])
+    return state if fracture_key(state["point"]) == key else None
+
+
 def run_study(points: list[dict], out_dir, threads: int | None = None, log=print, stem: str = "rough_fracture",
               rows: list[dict] | None = None) -> dict:
     """Every point in turn (a fracture's points in ascending Re, continued); the tables after each.
@@ -236,15 +267,19 @@ def run_study(points: list[dict], out_dir, threads: int | None = None, log=print
         key = fracture_key(p)
         if (key, p["reynolds"]) in done:
             continue
+        if key not in states and (state := load_state(out_dir, key)) is not None:
+            states[key] = state  # a stopped run's last steady state of this fracture
         if log:
             log(f"sigma/<e> = {p['relative_std']}, seed {p['seed']}, {p.get('n_across', DEFAULTS['n_across'])} across, "
                 f"Re = {p['reynolds']}")
         try:
             row, states[key] = study_point(p, states.get(key), threads=threads)
+            save_state(out_dir, states[key])
         except (InstabilityError, CapacityError) as exc:
             row = {"relative_std": p["relative_std"], "seed": p["seed"], "reynolds_target": p["reynolds"],
                    "n_across": p.get("n_across", DEFAULTS["n_across"]), "error": f"{type(exc).__name__}: {exc}"}
             states.pop(key, None)
+            state_path(out_dir, key).unlink(missing_ok=True)  # the next point starts afresh, as it would have
         rows.append(row)
         if log and not row["error"]:
             log(f"  e_h/<e> = {row['e_h_sph_over_mean']:.4f} (Reynolds eq. {row['e_h_reynolds_over_mean']:.4f}, "
