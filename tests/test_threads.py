@@ -122,14 +122,17 @@ def test_chunks_run_once_whichever_thread_claims_them():
     launcher.close()
 
 
-def test_spin_wait_returns_when_the_counter_moves_and_times_out_otherwise():
+def test_spin_wait_returns_when_the_counter_moves_and_times_out_otherwise(monkeypatch):
     """The native wait (kernels/spin_wait.py) sees a counter that another thread moves while
     it spins -- it holds no GIL, so that thread runs -- and gives up after its spin time
     when nothing moves."""
     import threading
     import time
 
-    from warpsph.launcher import SpinBoard
+    import warpsph.spin as spin
+    from warpsph.spin import SpinBoard
+
+    monkeypatch.setattr(spin, "spin_policy", spin.SpinPolicy(reader=lambda: 1, cores=2))  # a core to spare
 
     board = SpinBoard(2, spin_us=200_000.0, grace_us=0.0)  # 0.2 s: far longer than the mover needs
     mover = threading.Thread(target=lambda: (time.sleep(0.01), board.set(1, 5)))
@@ -147,10 +150,33 @@ def test_spin_wait_returns_when_the_counter_moves_and_times_out_otherwise():
     assert time.perf_counter() - t0 < 0.1
 
 
+def test_no_spinning_while_the_cores_are_oversubscribed(monkeypatch):
+    """With more threads runnable than cores a wait returns at once (and the caller sleeps on
+    its lock or queue instead); the policy looks again after its interval."""
+    import time
+
+    import warpsph.spin as spin
+
+    counts = iter([8, 8, 1])
+    policy = spin.SpinPolicy(reader=lambda: next(counts), cores=2)
+    monkeypatch.setattr(spin, "spin_policy", policy)
+    monkeypatch.setattr(spin, "SPIN_POLICY_INTERVAL_S", 0.05)
+    board = spin.SpinBoard(1, spin_us=100_000.0, grace_us=0.0)  # 0.1 s when it spins
+    t0 = time.perf_counter()
+    assert not board.wait_while(0, 0)
+    assert time.perf_counter() - t0 < 0.05  # oversubscribed: no spin
+    time.sleep(0.06)
+    assert not policy.allowed()  # looked again: still 8 runnable
+    time.sleep(0.06)
+    t0 = time.perf_counter()
+    assert not board.wait_while(0, 0)  # 1 runnable: it spins its whole 0.1 s
+    assert time.perf_counter() - t0 > 0.08
+
+
 @pytest.mark.parametrize("value", ["fast", "-1"])
 def test_spin_time_from_the_environment_is_checked(value, monkeypatch):
     from warpsph.errors import ParameterError
-    from warpsph.launcher import default_spin_us
+    from warpsph.spin import default_spin_us
 
     monkeypatch.setenv("WARPSPH_SPIN_US", value)
     with pytest.raises(ParameterError, match="WARPSPH_SPIN_US"):
@@ -160,12 +186,15 @@ def test_spin_time_from_the_environment_is_checked(value, monkeypatch):
 def test_spinning_threads_give_the_same_bits_as_sleeping_ones(small_chunks, monkeypatch):
     """The spin only shortens the wake-ups: chunk c is the same launch into the same reduction
     slot whichever way its thread waited, so two threads give the same bits spinning or not."""
+    import warpsph.spin as spin
+
+    monkeypatch.setattr(spin, "spin_policy", spin.SpinPolicy(reader=lambda: 1, cores=2))  # spin whatever the load
     case = warpsph.poiseuille(n_across=10)
     runs = []
-    for spin in ("0", "500"):
-        monkeypatch.setenv("WARPSPH_SPIN_US", spin)
+    for spin_us in ("0", "500"):
+        monkeypatch.setenv("WARPSPH_SPIN_US", spin_us)
         sim = warpsph.Simulation(case, threads=2)
-        assert sim.solver.launcher.spin_us == float(spin)
+        assert sim.solver.launcher.spin_us == float(spin_us)
         for _ in range(30):
             sim.step()
         runs.append({name: getattr(sim.state, name).numpy().copy() for name in STATE})
