@@ -12,7 +12,9 @@
    (Re = v w / nu on the branch width), with and without the correction: the mass flow rate
    through the four cross-sections (sum m u / rho0 over the particles in a slab 4 dx thick,
    so that the fluid's compression, ~1 % between inlets and outlets by design of c0, does not
-   enter) averaged over the second half, their balance, and the slope of the mass in the
+   enter) averaged over the second half (``--intersection-samples``, default 400 over the run:
+   a slab holds ~4 rows, and a row entering or leaving it moves one sample by ~25 %, so 20
+   samples scattered the balance by +-1 %), their balance, and the slope of the mass in the
    domain (each particle weighted by how far it is across a port; crossed mass is no measure
    here: the entry rows cross ten particles at a time).
 
@@ -186,6 +188,10 @@ def main(argv=None) -> int:
     ap.add_argument("--intersections", nargs="+", default=["orthogonal", "45"], choices=["orthogonal", "45"])
     ap.add_argument("--reynolds", type=float, nargs="+", default=[1.0, 10.0])
     ap.add_argument("--intersection-across", type=int, default=10)
+    ap.add_argument("--intersection-samples", type=int, default=400,
+                    help="intersection runs: samples over the run (the second half's are averaged)")
+    ap.add_argument("--volume-correction", choices=["both", "on", "off"], default="both",
+                    help="intersection runs: with and/or without OpenBoundaries.volume_correction")
     ap.add_argument("--end-factor", type=float, default=3.0,
                     help="intersection runs: this many times the runner's default end time")
     ap.add_argument("--no-record", action="store_true", help="print only; do not append to results.md")
@@ -226,8 +232,9 @@ def main(argv=None) -> int:
         for which in args.intersections:
             name = "orthogonal" if which == "orthogonal" else "45"
             for re_ in args.reynolds:
-                for correction in (False, True):
-                    r = intersection_run(name, re_, args.intersection_across, correction, args.end_factor)
+                for correction in {"both": (False, True), "on": (True,), "off": (False,)}[args.volume_correction]:
+                    r = intersection_run(name, re_, args.intersection_across, correction, args.end_factor,
+                                         args.intersection_samples)
                     q = r["sections"]
                     xlines.append(f"| {name} | {re_:g} | {r['across']} | {'on' if correction else 'off'} | "
                                   f"{r['end_time']:.3f} | {q['left'] * 1e6:.4f}, {q['down'] * 1e6:.4f} | "
@@ -235,7 +242,8 @@ def main(argv=None) -> int:
                                   f"{r['mass_slope']:+.3%} | {r['mass_end']:+.2%} | {r['steps']} | {r['wall']:.0f} |")
                     print(xlines[-1], flush=True)
         sections.append("Intersections, velocity inlets (Poiseuille profile), p = 0 outlets; sections: mass flow "
-                        "rate / rho0 through each branch's cross-section, mean over the second half's 20 samples; "
+                        f"rate / rho0 through each branch's cross-section, mean over the second half's "
+                        f"{args.intersection_samples // 2} samples; "
                         "domain mass: particles weighted by how far they are across a port, slope over the second "
                         "half and value at the end, relative to the start:\n\n" + "\n".join(xlines))
     body = "(`python benchmarks/port_mass_balance.py " + " ".join(argv if argv is not None else sys.argv[1:]) + \
