@@ -202,6 +202,46 @@ def test_varying_aperture_runs_and_measures(tmp_path):
     assert [h["time"] for h in r["history"]] == pytest.approx([0.01, 0.02, 0.03])
 
 
+def test_section_flow_is_averaged_over_the_frame_interval(tmp_path, monkeypatch):
+    """The slab fluxes are read after every ``every`` steps as well as at each frame, and a
+    frame's sample is their mean over the interval since the previous frame: with the reading
+    replaced by the step count, each sample is the mean step number of its readings."""
+    import warpsph.runner.flow_monitor as fm
+
+    c = fc.parallel_plates_case(gradient=1e-3, n_across=N, length=2e-3)
+    seen = []
+
+    def reading(frame, volume, section, half_thickness):
+        return float(seen[-1])
+
+    monitor = SectionFlowMonitor(samples=3, every=2)
+    original = monitor.sample
+
+    def sample(run):
+        seen.append(run.sim.steps)
+        return original(run)
+
+    monkeypatch.setattr(fm, "slab_flow_rate", reading)
+    monitor.sample = sample
+    end = 0.03
+    run = Run(Simulation(c, threads=1), tmp_path, end, output=OutputSettings(interval=end / 3), progress="none",
+              monitors=[monitor])
+    try:
+        run.run()
+    finally:
+        run.sim.close()
+    history = monitor.history
+    assert [h["time"] for h in history] == pytest.approx([end / 3, 2 * end / 3, end])
+    frame_steps = [h["steps"] for h in history]
+    start = 0
+    for h, stop in zip(history, frame_steps):
+        readings = [k for k in seen if start < k <= stop]
+        assert readings[-1] == stop and len(readings) >= 2  # between the frames, and the frame itself
+        for value in h["sections"].values():
+            assert value == pytest.approx(np.mean(readings))
+        start = stop
+
+
 def test_intersections_run_end_to_end(tmp_path):
     for c in (fc.orthogonal_intersection_case(2e-3, n_across=N), fc.asymmetric_intersection_case(45, 2e-3, n_across=N)):
         r = measure(c, tmp_path / c.name, 0.024)

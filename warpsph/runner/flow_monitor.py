@@ -115,7 +115,11 @@ class SectionFlowMonitor(Monitor):
     """The flow through every section of ``case.info["sections"]``, sampled at the run's frames.
 
     Per sample: the flow rate through every section from the particles in a slab
-    2 ``slab_half_thickness`` dx thick (:func:`slab_flow_rate`) and from the interpolated
+    2 ``slab_half_thickness`` dx thick (:func:`slab_flow_rate`), averaged over the frame
+    interval (taken after every ``every`` steps as well as at the frame: a slab holds a few rows
+    of particles, and a row entering or leaving it moves one reading by ~25 %, so that frame
+    snapshots alone scattered an intersection's balance by +-1 % over 20 samples), and from
+    the interpolated
     velocity (:func:`section_flow_rate`, reported as ``sections_interpolated``), the pressure
     fits (:func:`pressure_fits`), the layer flux of each port (:func:`port_mass_fluxes` / rho0),
     the mass crossed per port, the fluid's count, mass and volume.
@@ -130,11 +134,19 @@ class SectionFlowMonitor(Monitor):
     """
 
     name = "section_flow"
+    #: the slab fluxes are also read after every this many steps, averaged into the next frame's sample
+    every = 10
 
     def __init__(self, samples: int | None = None, steady_tol: float = 5e-3, average: int | None = None,
-                 slab_half_thickness: float = 2.0, stop_when_steady: bool = False):
+                 slab_half_thickness: float = 2.0, stop_when_steady: bool = False, every: int | None = None):
         self.samples, self.steady_tol, self.average = samples, steady_tol, average
         self.slab_half_thickness, self.stop_when_steady = slab_half_thickness, stop_when_steady
+        if every is not None:
+            self.every = max(0, int(every))
+        #: slab fluxes read since the last frame: {section: sum}, and how many readings
+        self.between: dict = {}
+        self.between_count = 0
+        self.last_frame = None
         self.history: list[dict] = []
         self.steady = False
         self.steady_since = None
@@ -145,19 +157,36 @@ class SectionFlowMonitor(Monitor):
     def _planned(self, run) -> int:
         return self.samples or max(1, round(run.end_time / run.interval))
 
+    def _slab_rates(self, sim, frame: dict) -> dict:
+        slab = self.slab_half_thickness * sim.case.params.numerics.dx
+        volume = sim.model.mass.numpy().astype(np.float64) / frame["density"]
+        return {s["name"]: slab_flow_rate(frame, volume, s, slab) for s in sim.case.info["sections"]}
+
     def sample(self, run) -> str | None:
         sim = run.sim
         case = sim.case
         if not case.info.get("sections"):
             return None  # nothing to measure: a case without cross-sections
+        # a frame's call comes after the step that reached the frame's time (the run has moved on
+        # to the next frame); a call between frames comes after every ``every``-th step
+        at_frame = run.record.next_frame != self.last_frame and \
+            abs(sim.time - run.frame_time(run.record.next_frame - 1)) <= 1e-9 * run.interval
+        if at_frame:
+            self.last_frame = run.record.next_frame
+        frame = sim.frame()
+        reading = self._slab_rates(sim, frame)
+        for name, value in reading.items():
+            self.between[name] = self.between.get(name, 0.0) + value
+        self.between_count += 1
+        if not at_frame:
+            return None  # a reading between frames: it goes into the next frame's mean
+        q = {name: total / self.between_count for name, total in self.between.items()}
+        self.between, self.between_count = {}, 0
         rho0 = case.params.fluid.density
         self.reference = {"rho0": rho0, "n_fluid": case.info.get("n_fluid")}
         self.planned = self._planned(run)
-        slab = self.slab_half_thickness * case.params.numerics.dx
-        frame = sim.frame()
         volume = sim.model.mass.numpy().astype(np.float64) / frame["density"]
         sections = case.info["sections"]
-        q = {s["name"]: slab_flow_rate(frame, volume, s, slab) for s in sections}
         q_interp = {s["name"]: section_flow_rate(sim, s) for s in sections}
         flux = port_mass_fluxes(sim) if sim.boundaries else {}
         mass = sim.model.mass.numpy().astype(np.float64)
@@ -190,12 +219,15 @@ class SectionFlowMonitor(Monitor):
 
     def state(self) -> dict:
         return {"history": self.history, "steady": self.steady, "steady_since": self.steady_since,
-                "counts": self.counts, "reference": self.reference, "planned": self.planned}
+                "counts": self.counts, "reference": self.reference, "planned": self.planned,
+                "between": self.between, "between_count": self.between_count, "last_frame": self.last_frame}
 
     def restore(self, state: dict) -> None:
         self.history = finite(state["history"])
         self.steady, self.steady_since = bool(state["steady"]), state["steady_since"]
         self.counts, self.reference, self.planned = state["counts"], state["reference"], state["planned"]
+        self.between, self.between_count = dict(state.get("between", {})), int(state.get("between_count", 0))
+        self.last_frame = state.get("last_frame")
 
     def result(self) -> dict:
         """Averages over the last ``average`` samples: ``sections`` and ``sections_interpolated``
