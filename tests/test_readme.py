@@ -51,6 +51,8 @@ TINY = [
     (r"^python benchmarks/throughput.py", "--across 8 --precision fp32 --min-steps 3 --min-seconds 0.1 "
                                           "--numpy-max-across 8 --no-record", (0,)),
     (r"^python benchmarks/stability.py", "--quick", (0,)),
+    (r"^python benchmarks/memory_order.py", "--across 8 --rounds 1 --seconds 0.05 --no-record", (0,)),
+    (r"^python benchmarks/spin_wait.py", "--across 8 --rounds 1 --seconds 0.05 --no-record", (0,)),
 ]
 INSTALL = re.compile(r'^python -m pip install -e "\.(\[(?P<extra>\w+)\])?"$')
 TEST_COMMAND = "WARP_CACHE_PATH=.warp_cache python -m pytest"
