@@ -132,6 +132,11 @@ class Solver:
         control.speed_max = self.reductions[2 * nc : 3 * nc]
         self._motion = self.reductions[nc : 3 * nc]  # both of the corrector's maxima, zeroed in one call
         self._step_values_host = wp.zeros(2, dtype=scalar, device="cpu", pinned=wp.get_device(device).is_cuda)
+        # on the CPU the arrays are host memory: numpy views of them, made once, stand in for the
+        # per-step readback, copy and zeroing calls (~20 us of Python a step, ~5 % at 560 particles)
+        self._views = None
+        if not wp.get_device(device).is_cuda:
+            self._views = (self.reductions.numpy(), self._step_values.numpy())
         pair_sums = None
         if self.pair_lists == "half":
             # zero between evaluations: the pass that finishes the rates zeroes what it read
@@ -285,8 +290,14 @@ class Solver:
     def _first_half(self) -> None:
         if self._evaluation_carried:
             return
-        for slots in self.context.accel_max:
-            slots.zero_()
+        if self._views is not None:
+            nc = self.launcher.n_chunks
+            reductions = self._views[0]
+            reductions[0:nc] = 0.0  # the accel_max slots of both evaluations
+            reductions[3 * nc : 4 * nc] = 0.0
+        else:
+            for slots in self.context.accel_max:
+                slots.zero_()
         self._run(self.plan.before_dt)
 
     def _second_half(self) -> None:
@@ -321,16 +332,21 @@ class Solver:
             self._first_half()
         # the one readback per step: |a|max at n (dt), displacement and |v| since the build
         nc = self.launcher.n_chunks
-        red = prof("readback", self.reductions.numpy)
-        self.accel_max = float(red[0:nc].max())
-        displacement = float(red[nc : 2 * nc].max())
-        self.speed_max = float(red[2 * nc : 3 * nc].max())
+        views = self._views
+        red = (views[0] if views is not None else prof("readback", self.reductions.numpy)).tolist()
+        self.accel_max = float(max(red[0:nc]))
+        displacement = float(max(red[nc : 2 * nc]))
+        self.speed_max = float(max(red[2 * nc : 3 * nc]))
         dt = self.params.time_step(self.accel_max)
         if dt_max is not None:
             dt = min(dt, dt_max)
-        values = self._step_values_host.numpy()
-        values[0], values[1] = dt, self.speed_max
-        wp.copy(self._step_values, self._step_values_host)
+        if views is not None:
+            values = views[1]
+            values[0], values[1] = dt, self.speed_max
+        else:
+            values = self._step_values_host.numpy()
+            values[0], values[1] = dt, self.speed_max
+            wp.copy(self._step_values, self._step_values_host)
         if graphs is not None:
             wp.capture_launch(graphs[1])
         else:
