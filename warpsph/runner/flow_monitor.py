@@ -146,7 +146,6 @@ class SectionFlowMonitor(Monitor):
         #: slab fluxes read since the last frame: {section: sum}, and how many readings
         self.between: dict = {}
         self.between_count = 0
-        self.last_frame = None
         self.history: list[dict] = []
         self.steady = False
         self.steady_since = None
@@ -157,10 +156,6 @@ class SectionFlowMonitor(Monitor):
     def _planned(self, run) -> int:
         return self.samples or max(1, round(run.end_time / run.interval))
 
-    def _slab_rates(self, sim, frame: dict) -> dict:
-        slab = self.slab_half_thickness * sim.case.params.numerics.dx
-        volume = sim.model.mass.numpy().astype(np.float64) / frame["density"]
-        return {s["name"]: slab_flow_rate(frame, volume, s, slab) for s in sim.case.info["sections"]}
 
     def sample(self, run) -> str | None:
         sim = run.sim
@@ -169,14 +164,14 @@ class SectionFlowMonitor(Monitor):
             return None  # nothing to measure: a case without cross-sections
         # a frame's call comes after the step that reached the frame's time (the run has moved on
         # to the next frame); a call between frames comes after every ``every``-th step
-        at_frame = run.record.next_frame != self.last_frame and \
-            abs(sim.time - run.frame_time(run.record.next_frame - 1)) <= 1e-9 * run.interval
-        if at_frame:
-            self.last_frame = run.record.next_frame
+        at_frame = abs(sim.time - run.frame_time(run.record.next_frame - 1)) <= 1e-9 * run.interval
         frame = sim.frame()
-        reading = self._slab_rates(sim, frame)
-        for name, value in reading.items():
-            self.between[name] = self.between.get(name, 0.0) + value
+        mass = sim.model.mass.numpy().astype(np.float64)
+        volume = mass / frame["density"]
+        slab = self.slab_half_thickness * case.params.numerics.dx
+        sections = case.info["sections"]
+        for s in sections:
+            self.between[s["name"]] = self.between.get(s["name"], 0.0) + slab_flow_rate(frame, volume, s, slab)
         self.between_count += 1
         if not at_frame:
             return None  # a reading between frames: it goes into the next frame's mean
@@ -185,11 +180,8 @@ class SectionFlowMonitor(Monitor):
         rho0 = case.params.fluid.density
         self.reference = {"rho0": rho0, "n_fluid": case.info.get("n_fluid")}
         self.planned = self._planned(run)
-        volume = sim.model.mass.numpy().astype(np.float64) / frame["density"]
-        sections = case.info["sections"]
         q_interp = {s["name"]: section_flow_rate(sim, s) for s in sections}
         flux = port_mass_fluxes(sim) if sim.boundaries else {}
-        mass = sim.model.mass.numpy().astype(np.float64)
         fluid = frame["kind"] == 0
         self.history.append({"time": sim.time, "steps": sim.steps, "sections": q, "interpolated": q_interp,
                              "port_flux": {n: f / rho0 for n, f in flux.items()},
@@ -220,14 +212,13 @@ class SectionFlowMonitor(Monitor):
     def state(self) -> dict:
         return {"history": self.history, "steady": self.steady, "steady_since": self.steady_since,
                 "counts": self.counts, "reference": self.reference, "planned": self.planned,
-                "between": self.between, "between_count": self.between_count, "last_frame": self.last_frame}
+                "between": self.between, "between_count": self.between_count}
 
     def restore(self, state: dict) -> None:
         self.history = finite(state["history"])
         self.steady, self.steady_since = bool(state["steady"]), state["steady_since"]
         self.counts, self.reference, self.planned = state["counts"], state["reference"], state["planned"]
         self.between, self.between_count = dict(state.get("between", {})), int(state.get("between_count", 0))
-        self.last_frame = state.get("last_frame")
 
     def result(self) -> dict:
         """Averages over the last ``average`` samples: ``sections`` and ``sections_interpolated``
