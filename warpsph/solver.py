@@ -133,7 +133,7 @@ class Solver:
         self._motion = self.reductions[nc : 3 * nc]  # both of the corrector's maxima, zeroed in one call
         self._step_values_host = wp.zeros(2, dtype=scalar, device="cpu", pinned=wp.get_device(device).is_cuda)
         # on the CPU the arrays are host memory: numpy views of them, made once, stand in for the
-        # per-step readback, copy and zeroing calls (~20 us of Python a step, ~5 % at 560 particles)
+        # per-step readback, copy and zeroing calls (fewer Warp calls between a step's launches)
         self._views = None
         if not wp.get_device(device).is_cuda:
             self._views = (self.reductions.numpy(), self._step_values.numpy())
@@ -246,7 +246,7 @@ class Solver:
         launcher's chunk bounds: its list's length and the row's own loads and stores. With
         half lists the lengths differ along the slots (a wall dummy holds all its pairs with
         fluid, a fluid particle about half of its own), and an even split of the slots gave one
-        thread 4-10 % more work than the other (40 across: 415 against 373 us a pass)."""
+        thread more work than the other."""
         return self.context.neighbours.counts.numpy().astype(np.float64) + ROW_COST
 
     def reorder_slots(self) -> None:

@@ -1,6 +1,6 @@
 """Spinning instead of sleeping between the launcher's hand-offs (``warpsph/launcher.py``).
 
-A thread that sleeps on a lock or queue is woken 20-60 us late on a virtual machine's idle
+A thread that sleeps on a lock or queue is woken tens of microseconds late on a virtual machine's idle
 core, twice per step. :class:`SpinBoard` holds counters that a thread waits on by spinning in
 native code without the GIL (``kernels/spin_wait.py``) for up to ``spin_us`` before it falls
 back to sleeping; :class:`SpinPolicy` stops the spinning while the cores are oversubscribed.
@@ -58,8 +58,8 @@ def available_cores() -> int:
 class SpinPolicy:
     """Whether spinning pays now: only while no more threads are runnable than there are cores.
     A spinning thread holds a core; with the cores oversubscribed (two 2-thread runs on two
-    cores) it takes them from the threads with work, and spinning made each of two such runs
-    27 % slower (397 against 540 steps/s at 40 across). Looked at again every
+    cores) it takes them from the threads with work, which made each of two such runs clearly
+    slower (``benchmarks/spin_wait.py`` measures the runs with the policy). Looked at again every
     ``SPIN_POLICY_INTERVAL_S``."""
 
     def __init__(self, reader=runnable_threads, cores: int | None = None):

@@ -1,6 +1,6 @@
 """A CPU wait on a counter that runs in native code, so that it holds no GIL.
 
-Waking a thread that sleeps on a lock or a queue costs 20-60 us on a virtual machine's idle
+Waking a thread that sleeps on a lock or a queue costs tens of microseconds on a virtual machine's idle
 core (the scheduler halts the vCPU, and the wake-up is an interrupt), which is a third of a
 neighbour pass at a few hundred particles. A thread that spins for a short while after its
 work instead sees the next hand-off within a fraction of a microsecond. The spin must not hold
