@@ -198,6 +198,20 @@ def test_rough_fracture_initial_field_carries_the_reynolds_flow():
     assert [s[0] for s in case.surfaces] == ["lower surface", "upper surface"]
 
 
+
+def test_an_expected_flow_ratio_scales_the_start_and_the_sound_speeds_velocity():
+    """expected_flow_ratio r: the local cubic law's start is r times the Reynolds field, and the
+    velocity that sizes the sound speed is r times the Reynolds peak; the driving is unchanged."""
+    kwargs = dict(n_across=6, length=4e-4, mean_aperture=1e-4, relative_std=0.2, mismatch_wavelength=2e-4,
+                  surface_cells=32, body_force=50.0, initial_flow="reynolds")
+    full, third = rough_fracture(**kwargs), rough_fracture(expected_flow_ratio=1 / 3, **kwargs)
+    assert np.allclose(third.particles.velocity, full.particles.velocity / 3, rtol=1e-12, atol=0)
+    assert third.info["body_force"] == full.info["body_force"] == 50.0
+    assert third.params.scales.velocity == pytest.approx(full.params.scales.velocity / 3)
+    assert third.info["expected_flow_ratio"] == pytest.approx(1 / 3)
+    with pytest.raises(ParameterError, match="expected_flow_ratio"):
+        rough_fracture(expected_flow_ratio=0.0, **kwargs)
+
 # ---------------------------------------------------------------------------- outputs and the monitor
 def test_a_3d_run_writes_walls_and_its_flux(tmp_path):
     from warpsph.io.usd import read_point_cache

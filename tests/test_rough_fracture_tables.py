@@ -2,6 +2,8 @@
 docs/rough_fractures.md reads from them (the SPH aperture below the Reynolds equation's)."""
 
 import json
+
+import pytest
 from pathlib import Path
 
 from warpsph.analysis.rough_fracture_study import convergence, forchheimer, markdown_tables
@@ -54,7 +56,7 @@ def test_resume_continues_each_fracture_from_its_saved_state(tmp_path, monkeypat
 
     calls = []
 
-    def fake_point(point, start=None, threads=None, log=None):
+    def fake_point(point, start=None, threads=None, log=None, earlier=None):
         calls.append((point["relative_std"], point["reynolds"], None if start is None else start["re_sph"]))
         if point["reynolds"] == 20.0:
             raise InstabilityError("unstable")
@@ -79,3 +81,65 @@ def test_resume_continues_each_fracture_from_its_saved_state(tmp_path, monkeypat
     # the Re 1 rows are kept; Re 10 continues from the saved Re 1 states, Re 20 from Re 10's
     assert calls == [(0.1, 10.0, 1.0), (0.2, 10.0, 1.0), (0.1, 20.0, 10.0), (0.2, 20.0, 10.0)]
     assert not study.state_path(tmp_path, (0.1, 1, 10)).exists()  # the failed Re 20 point dropped it
+
+
+def _forchheimer_rows(A=2e9, B=3e14, nu=1e-6, rho=1e3, ratio=0.8):
+    """Rows of one fracture on -grad p = A q + B q^2 exactly, with q_Reynolds = q / ratio at Re 1."""
+    rows = []
+    for re in (0.1, 1.0, 10.0):
+        q = re * nu
+        g = A * q + B * q * q
+        q_reynolds = (nu / ratio) * (g / (A * nu + B * nu * nu))      # linear in the force
+        rows.append({"relative_std": 0.1, "seed": 1, "n_across": 10, "reynolds_target": re, "steady": True,
+                     "error": "", "q_sph": q, "re_sph": re, "minus_grad_p": g, "body_force": g / rho,
+                     "q_over_q_reynolds": q / q_reynolds, "mean_aperture": 2e-4})
+    return rows
+
+
+def test_the_driving_of_a_point_without_a_state_comes_from_its_fractures_fit():
+    """A fracture's measured rows give the body force of a new Re by their Forchheimer fit, and
+    the flow expected as a fraction of the Reynolds equation's at that force."""
+    from warpsph.analysis.rough_fracture_study import driving_from_rows
+
+    A, B, nu, rho = 2e9, 3e14, 1e-6, 1e3
+    rows = _forchheimer_rows(A, B, nu, rho)
+    force, ratio = driving_from_rows(rows, 20.0)
+    q = 20.0 * nu
+    assert force == pytest.approx((A * q + B * q * q) / rho, rel=1e-9)
+    q_reynolds_at_force = (nu / 0.8) * (force * rho / (A * nu + B * nu * nu))
+    assert ratio == pytest.approx(q / q_reynolds_at_force, rel=1e-9)
+    one, = [r for r in rows if r["reynolds_target"] == 10.0]
+    force1, _ = driving_from_rows([one], 20.0)              # one row: its permeability
+    assert force1 == pytest.approx(one["body_force"] * 2.0)
+    unsteady = [dict(r, steady=False) for r in rows]
+    assert driving_from_rows(unsteady, 20.0) is None        # only steady rows count
+
+
+def test_a_resumed_study_keeps_the_rows_it_does_not_rerun(tmp_path, monkeypatch):
+    """Resuming keeps every earlier row; a point that runs again (its row not steady) replaces
+    its row, and one outside the plan stays as it was, steady or not."""
+    import numpy as np
+
+    from warpsph.analysis import rough_fracture_study as study
+
+    seen = []
+
+    def fake_point(point, start=None, threads=None, log=None, earlier=None):
+        seen.append((point["reynolds"], len(earlier or [])))
+        row = {"relative_std": point["relative_std"], "seed": point["seed"], "reynolds_target": point["reynolds"],
+               "n_across": point["n_across"], "steady": True, "error": "", "new": True}
+        state = {"x": np.zeros((1, 3)), "v": np.zeros((1, 3)), "drho": np.zeros(1), "point": dict(point),
+                 "body_force": 1.0, "bulk_modulus": 1.0, "re_sph": point["reynolds"], "speed_max": 0.1}
+        return row, state
+
+    monkeypatch.setattr(study, "study_point", fake_point)
+    monkeypatch.setattr(study, "write_tables", lambda rows, out_dir, stem="rough_fracture": {"rows": rows})
+    old = _forchheimer_rows()
+    old[0]["steady"] = False                                 # Re 0.1: not steady, not in the plan
+    old[1]["steady"] = False                                 # Re 1: not steady, in the plan
+    points = study.plan((0.1,), (1,), (1.0, 20.0), 10, 0)
+    rows = study.run_study(points, tmp_path, log=None, rows=old)["rows"]
+    assert [r for r in seen] == [(1.0, 3), (20.0, 3)]
+    by_re = {r["reynolds_target"]: r for r in rows}
+    assert set(by_re) == {0.1, 1.0, 10.0, 20.0} and len(rows) == 4
+    assert by_re[0.1] is old[0] and by_re[10.0] is old[2] and by_re[1.0].get("new") and by_re[20.0].get("new")

@@ -54,10 +54,34 @@ def fracture_key(p: dict) -> tuple:
     return (p["relative_std"], p["seed"], p.get("n_across", DEFAULTS["n_across"]))
 
 
-def _case(point: dict, start: dict | None):
-    """The point's case: driven to its target Re by the Reynolds equation, or, continuing from
-    ``start``, by the body force that the previous steady state's permeability says gives it
-    (F_prev Re / Re_prev: the reported Re is the measured one either way)."""
+def driving_from_rows(earlier: list[dict], reynolds: float) -> tuple[float, float] | None:
+    """(body force, expected q / q_Reynolds) for Re = ``reynolds`` from a fracture's measured
+    rows (``earlier``: its steady rows at this resolution): with two or more, the Forchheimer fit
+    -grad p = A q + B q^2 at q = Re nu (its linear part alone where B <= 0); with one, that
+    row's permeability. None without rows. The Reynolds equation's q is linear in the force."""
+    rows = sorted((r for r in earlier if not r.get("error") and r.get("steady") and r.get("q_sph", 0) > 0),
+                  key=lambda r: r["re_sph"])
+    if not rows:
+        return None
+    top = rows[-1]
+    nu = top["q_sph"] / top["re_sph"]
+    rho = top["minus_grad_p"] / top["body_force"]
+    q = reynolds * nu
+    fits = [f for f in forchheimer(rows) if f["points"] == len(rows)]
+    if fits and fits[0]["A"] > 0:
+        force = (fits[0]["A"] * q + max(fits[0]["B"], 0.0) * q * q) / rho
+    else:
+        force = top["body_force"] * reynolds / top["re_sph"]
+    q_reynolds = top["q_sph"] / top["q_over_q_reynolds"] * force / top["body_force"]
+    return force, q / q_reynolds
+
+
+def _case(point: dict, start: dict | None, earlier: list[dict] | None = None):
+    """The point's case: continuing from ``start``, driven by the body force that the previous
+    steady state's permeability says gives the target Re (F_prev Re / Re_prev); else, with
+    ``earlier`` rows of the fracture, from the local cubic law's field scaled to the flow their
+    fit predicts (:func:`driving_from_rows`); else by the Reynolds equation. The reported Re is
+    the measured one either way."""
     p = {**DEFAULTS, **point}
     kwargs = {k: p[k] for k in ("n_across", "mean_aperture", "relative_std", "hurst", "length", "seed",
                                 "surface_cells")}
@@ -65,7 +89,11 @@ def _case(point: dict, start: dict | None):
         if p.get(key) is not None:
             kwargs[key] = p[key]
     if start is None:
-        return rough_fracture(reynolds=p["reynolds"], initial_flow="reynolds", **kwargs), p
+        guess = driving_from_rows(earlier or [], p["reynolds"])
+        if guess is None:
+            return rough_fracture(reynolds=p["reynolds"], initial_flow="reynolds", **kwargs), p
+        force, ratio = guess
+        return rough_fracture(body_force=force, initial_flow="reynolds", expected_flow_ratio=ratio, **kwargs), p
     force = start["body_force"] * p["reynolds"] / start["re_sph"]
     speed = SPEED_MARGIN * start["speed_max"] * force / start["body_force"]
     return rough_fracture(body_force=force, velocity_scale=speed, **kwargs), p
@@ -86,13 +114,16 @@ def take_state(sim, start: dict) -> None:
     sim.solver.request_rebuild()
 
 
-def study_point(point: dict, start: dict | None = None, threads: int | None = None, log=None) -> tuple[dict, dict]:
+def study_point(point: dict, start: dict | None = None, threads: int | None = None, log=None,
+                earlier: list[dict] | None = None) -> tuple[dict, dict]:
     """One study point: ``point`` = {"relative_std", "seed", "reynolds"} (+ the DEFAULTS' keys);
-    ``start``: the state of an earlier point of the same fracture to continue from. Returns
-    (row, state) -- the row of the table and the state a next point can start from."""
+    ``start``: the state of an earlier point of the same fracture to continue from; ``earlier``:
+    without one, that fracture's rows, whose fit picks the driving. Returns (row, state) -- the
+    row of the table and the state a next point can start from."""
     if start is not None and fracture_key(start["point"]) != fracture_key(point):
         start = None
-    case, p = _case(point, start)
+    earlier = [r for r in (earlier or []) if fracture_key(r) == fracture_key(point)]
+    case, p = _case(point, start, earlier)
     info = case.info
     sim = Simulation(case, threads=threads)
     try:
@@ -122,6 +153,7 @@ def study_point(point: dict, start: dict | None = None, threads: int | None = No
             "steady": run["steady"], "time": sim.time, "steps": sim.steps, "wall_s": wall,
             "particle_steps_per_s": sim.n_particles * sim.steps / max(run["compute_time_s"], 1e-12),
             "sound_speed": sim.params.sound_speed, "dt": sim.solver.last_dt,
+            "start": "continued" if start is not None else ("fit of earlier rows" if earlier else "reynolds"),
             "neighbours_mean": neighbour_counts(sim)["fluid_mean"], "continued": start is not None,
             "volume_check": float(np.sum(case.particles.volume[case.particles.kind == 0]) / (area * e_mean)),
             "error": "",
@@ -252,11 +284,11 @@ def load_state(out_dir, key: tuple) -> dict | None:
 def run_study(points: list[dict], out_dir, threads: int | None = None, log=print, stem: str = "rough_fracture",
               rows: list[dict] | None = None) -> dict:
     """Every point in turn (a fracture's points in ascending Re, continued); the tables after each.
-    ``rows``: rows of an earlier (stopped) run of the same study: its steady points are kept and
-    skipped, the others run again."""
+    ``rows``: rows of an earlier (stopped) run of the same study: all are kept; the points of
+    its steady ones are skipped, the others run again and their new row replaces the old."""
     out_dir = Path(out_dir)
-    rows = [r for r in (rows or []) if not r.get("error") and r.get("steady")]
-    done = {(fracture_key(r), r["reynolds_target"]) for r in rows}
+    rows = list(rows or [])
+    done = {(fracture_key(r), r["reynolds_target"]) for r in rows if not r.get("error") and r.get("steady")}
     # cheapest first (a point's "order", default its Re): the low-Re rows, what matters most, before
     # the others; each fracture continues from its own last state
     ordered = sorted(points, key=lambda p: (p.get("order", p["reynolds"]), p.get("n_across", DEFAULTS["n_across"]),
@@ -273,14 +305,14 @@ def run_study(points: list[dict], out_dir, threads: int | None = None, log=print
             log(f"sigma/<e> = {p['relative_std']}, seed {p['seed']}, {p.get('n_across', DEFAULTS['n_across'])} across, "
                 f"Re = {p['reynolds']}")
         try:
-            row, states[key] = study_point(p, states.get(key), threads=threads)
+            row, states[key] = study_point(p, states.get(key), threads=threads, earlier=rows)
             save_state(out_dir, states[key])
         except (InstabilityError, CapacityError) as exc:
             row = {"relative_std": p["relative_std"], "seed": p["seed"], "reynolds_target": p["reynolds"],
                    "n_across": p.get("n_across", DEFAULTS["n_across"]), "error": f"{type(exc).__name__}: {exc}"}
             states.pop(key, None)
             state_path(out_dir, key).unlink(missing_ok=True)  # the next point starts afresh, as it would have
-        rows.append(row)
+        rows = [r for r in rows if (fracture_key(r), r["reynolds_target"]) != (key, p["reynolds"])] + [row]
         if log and not row["error"]:
             log(f"  e_h/<e> = {row['e_h_sph_over_mean']:.4f} (Reynolds eq. {row['e_h_reynolds_over_mean']:.4f}, "
                 f"ZB {row['e_h_zb_over_mean']:.4f}), Re = {row['re_sph']:.3g}, {row['particles']} particles, "

@@ -83,7 +83,7 @@ def local_cubic_law_velocity(domain, flux_x: np.ndarray, flux_y: np.ndarray) -> 
 def fracture_case(surfaces, name: str, n_across: int, reynolds, gradient, body_force, contact: str,
                   viscosity: float, density: float, scheme: str, numerics_kwargs: dict, info: dict,
                   dx: float | None = None, g: float = exact.G, initial_flow: str = "rest",
-                  velocity_scale: float | None = None):
+                  velocity_scale: float | None = None, expected_flow_ratio: float = 1.0):
     """The Case of ``surfaces`` (a ``geometry.FractureSurfaces``) at dx = <e> / n_across (or ``dx``),
     adjusted so that the periods are whole numbers of it (see the module docstring)."""
     if not isinstance(n_across, int) or isinstance(n_across, bool) or n_across < 4:
@@ -119,7 +119,8 @@ def fracture_case(surfaces, name: str, n_across: int, reynolds, gradient, body_f
     local_q = np.hypot(column_qx, column_qy)
     v_local = float(np.max(np.where(e > 0, local_q / np.where(e > 0, e, 1.0), 0.0)))
     e_mean = float(e.mean())
-    velocity = 1.5 * v_local if velocity_scale is None else positive("velocity_scale", velocity_scale)
+    ratio = positive("expected_flow_ratio", expected_flow_ratio)
+    velocity = 1.5 * v_local * ratio if velocity_scale is None else positive("velocity_scale", velocity_scale)
     scales = FlowScales(velocity=velocity, length=e_mean, body_force=force)
     c0_morris = morris_sound_speed(scales, nu, numerics.density_variation)
     pressure_range = float(np.ptp(baseline.pressure)) * G
@@ -145,7 +146,8 @@ def fracture_case(surfaces, name: str, n_across: int, reynolds, gradient, body_f
     full_info.update(info)
     surfaces_out = [(f"{which} surface", *domain.surface(which).triangles()) for which in ("lower", "upper")]
     full_info["initial_flow"] = initial_flow
-    velocity = local_cubic_law_velocity(domain, column_qx, column_qy) if initial_flow == "reynolds" else None
+    full_info["expected_flow_ratio"] = ratio
+    velocity = ratio * local_cubic_law_velocity(domain, column_qx, column_qy) if initial_flow == "reynolds" else None
     return case_from_domain3d(domain, params, name, full_info, surfaces=surfaces_out, velocity=velocity)
 
 
@@ -155,6 +157,7 @@ def rough_fracture(n_across: int = 12, mean_aperture: float = 2.0e-4, relative_s
                    width: float | None = None, seed: int = 0, surface_cells: int = 128,
                    reynolds: float | None = None, gradient: float | None = None, body_force: float | None = None,
                    contact: str = "clip", initial_flow: str = "rest", velocity_scale: float | None = None,
+                   expected_flow_ratio: float = 1.0,
                    viscosity: float = exact.MU_WATER, density: float = exact.RHO_WATER, scheme: str = "default",
                    **numerics_kwargs):
     """Flow along x through a self-affine rough fracture periodic in x and y: Brown (1995)'s two
@@ -181,6 +184,9 @@ def rough_fracture(n_across: int = 12, mean_aperture: float = 2.0e-4, relative_s
         contact: columns narrower than 4 dx, one of clip, obstacle, error
         initial_flow: the fluid at t = 0, one of rest, reynolds (the local cubic law's field)
         velocity_scale: the largest speed expected, for the sound speed [m/s], > 0 (None: from the Reynolds equation)
+        expected_flow_ratio: the flow expected, as a fraction of the Reynolds equation's at this driving [-], > 0:
+            scales the local cubic law's start and the sound speed's velocity (a fracture whose measured
+            permeability is known to be below the Reynolds equation's)
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
         scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
@@ -214,7 +220,7 @@ def rough_fracture(n_across: int = 12, mean_aperture: float = 2.0e-4, relative_s
     info["reynolds_hydraulic_aperture_surface_grid"] = fine.hydraulic_aperture
     return fracture_case(surfaces, "rough_fracture", n_across, reynolds, gradient, body_force, contact,
                          viscosity, density, scheme, numerics_kwargs, info, initial_flow=initial_flow,
-                         velocity_scale=velocity_scale)
+                         velocity_scale=velocity_scale, expected_flow_ratio=expected_flow_ratio)
 
 
 def fracture_from_maps(lower: str = "", upper: str = "", fluid_mesh: str = "", spacing: float | None = None,
@@ -222,6 +228,7 @@ def fracture_from_maps(lower: str = "", upper: str = "", fluid_mesh: str = "", s
                        mesh_cells: int = 128, n_across: int = 12, dx: float | None = None,
                        reynolds: float | None = None, gradient: float | None = None, body_force: float | None = None,
                        contact: str = "clip", initial_flow: str = "rest", velocity_scale: float | None = None,
+                       expected_flow_ratio: float = 1.0,
                        viscosity: float = exact.MU_WATER, density: float = exact.RHO_WATER, scheme: str = "default",
                        **numerics_kwargs):
     """Flow along x through a fracture whose walls are two height maps (files: .npy, CSV or text
@@ -245,6 +252,9 @@ def fracture_from_maps(lower: str = "", upper: str = "", fluid_mesh: str = "", s
         contact: columns narrower than 4 dx, one of clip, obstacle, error
         initial_flow: the fluid at t = 0, one of rest, reynolds (the local cubic law's field)
         velocity_scale: the largest speed expected, for the sound speed [m/s], > 0 (None: from the Reynolds equation)
+        expected_flow_ratio: the flow expected, as a fraction of the Reynolds equation's at this driving [-], > 0:
+            scales the local cubic law's start and the sound speed's velocity (a fracture whose measured
+            permeability is known to be below the Reynolds equation's)
         viscosity: dynamic viscosity mu [Pa s], > 0
         density: reference density rho0 [kg/m^3], > 0
         scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
@@ -278,4 +288,4 @@ def fracture_from_maps(lower: str = "", upper: str = "", fluid_mesh: str = "", s
             "reynolds_target": reynolds}
     return fracture_case(surfaces, "fracture_from_maps", n_across, reynolds, gradient, body_force, contact,
                          viscosity, density, scheme, numerics_kwargs, info, dx=dx, initial_flow=initial_flow,
-                         velocity_scale=velocity_scale)
+                         velocity_scale=velocity_scale, expected_flow_ratio=expected_flow_ratio)
