@@ -22,7 +22,7 @@ The JSON (``--out``.json) and the markdown table (``--out``.md) are rewritten af
 sample; the table is appended to benchmarks/results.md at the end, also when the run is
 stopped (Ctrl-C or SIGTERM), then marked as partial. ``--cost-steps N`` instead times N steps
 of each scheme, interleaved in one process, and reports each one's time per step relative
-to the first scheme's.
+to the first scheme's (``scheme@full`` / ``scheme@half``: on those Verlet lists).
 """
 
 from __future__ import annotations
@@ -201,12 +201,15 @@ def table(rows: list[dict], note: str = "") -> str:
 
 
 def cost(specs, n_across, cell_re, length, precision, threads, steps, rounds=3) -> str:
-    """Seconds per step of each scheme, interleaved (ABC ABC ...) in this process, relative to the first."""
+    """Seconds per step of each scheme, interleaved (ABC ABC ...) in this process, relative to the
+    first; a spec ``scheme@full`` or ``scheme@half`` runs on those Verlet lists (default: auto)."""
     from warpsph.simulation import Simulation
 
     sims = []
     for spec in specs:
-        sim = Simulation(build_case(spec, n_across, cell_re, length, precision), threads=threads)
+        name, _, lists = spec.partition("@")
+        sim = Simulation(build_case(name, n_across, cell_re, length, precision), threads=threads,
+                         pair_lists=lists or None)
         for _ in range(20):  # compile, first grid build
             sim.step()
         sims.append(sim)
@@ -222,10 +225,11 @@ def cost(specs, n_across, cell_re, length, precision, threads, steps, rounds=3) 
     per_step = [t / (rounds * steps) for t in totals]
     lines = [f"Cost per step, {n_across} across, cell Re {cell_re:g}, {rounds} x {steps} steps per scheme "
              f"interleaved in one process ({threads} thread(s)); the ratio is to the first scheme.", "",
-             "| scheme | s per step | ratio | launches per step |", "|---|---|---|---|"]
+             "| scheme | lists | s per step | ratio | launches per step |", "|---|---|---|---|---|"]
     for spec, s, sim in zip(specs, per_step, sims):
         launches = len(sim.solver.plan.before_dt) + len(sim.solver.plan.after_dt)
-        lines.append(f"| {spec} | {s:.3e} | {s / per_step[0]:.2f} | {launches} |")
+        lines.append(f"| {spec.partition('@')[0]} | {sim.solver.pair_lists} | {s:.3e} | {s / per_step[0]:.2f} | "
+                     f"{launches} |")
     return "\n".join(lines)
 
 

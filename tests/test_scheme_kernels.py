@@ -14,7 +14,7 @@ import warp as wp
 import reference as R
 import reference_schemes as RX
 import reference_step as RS
-from kernel_setup import RHO0, TOL64, V_SCALE, Setup, rel_err
+from kernel_setup import PAIR_LISTS, RHO0, TOL64, V_SCALE, Setup, rel_err
 from test_integrator import periodic_diff, reference_params, reference_state
 from warpsph.errors import ParameterError
 from warpsph.kinds import ENTRY, FLUID, WALL
@@ -22,7 +22,8 @@ from warpsph.params import NumericsParams
 
 
 def delta_plus(tangential=False, **kw):
-    """delta_plus (A = 4) or, with ``tangential``, delta_plus_tangential (A = 8, no wall-normal shift next to walls)."""
+    """delta_plus (A = 4) or, with ``tangential``, delta_plus_tangential (A = 8, no wall-normal shift next to walls);
+    ``pair_lists`` (in ``kw``): full lists, or half lists with the pair pass (kernels/rates_morris_pairs.py)."""
     if tangential:
         return Setup("morris", "extrapolated", scheme="delta_plus_tangential", shifting=8.0, density_diffusion=0.1, **kw)
     return Setup("morris", "extrapolated", scheme="delta_plus", shifting=4.0, density_diffusion=0.1, **kw)
@@ -54,12 +55,14 @@ def with_entry_columns(s, width):
 
 
 # -- delta+ -----------------------------------------------------------------------------
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
 @pytest.mark.parametrize("tangential", [False, True])
-def test_sun_shifting_gradient_and_the_delta_plus_rates(tangential):
+def test_sun_shifting_gradient_and_the_delta_plus_rates(tangential, pair_lists):
     """sum_j [1 + 0.2 (W_ij/W(dx))^4] (m_j/rho0) grad W, tangential next to walls, against the
     reference; continuity with the density diffusion and the momentum equation as the default's;
     the weight is visible (the plain grad C differs by more than 1 %)."""
-    s = delta_plus(tangential, body_force=2e-4, repulsion_strength=V_SCALE**2)
+    s = delta_plus(tangential, body_force=2e-4, repulsion_strength=V_SCALE**2, pair_lists=pair_lists)
+    assert s.solver.pair_lists == pair_lists
     s.set_v(s.v0)
     s.set_drho(s.drho0)
     got, ref = s.run(), s.reference(s.v0)
@@ -72,11 +75,12 @@ def test_sun_shifting_gradient_and_the_delta_plus_rates(tangential):
     assert s.params.to_warp().shift_flow_speed == 1
 
 
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
 @pytest.mark.parametrize("tangential", [False, True])
-def test_delta_plus_shift_ramps_off_next_to_entry_and_exit_layers(tangential):
+def test_delta_plus_shift_ramps_off_next_to_entry_and_exit_layers(tangential, pair_lists):
     """A fluid particle's shifting gradient is scaled by min(1, r / support), r its distance to
     the nearest entry/exit particle: zero at the layers, whole one support away (reference)."""
-    s = delta_plus(tangential)
+    s = delta_plus(tangential, pair_lists=pair_lists)
     kind = with_entry_columns(s, 1.5 * s.dx)
     s.set_v(s.v0)
     s.set_drho(s.drho0)
@@ -96,11 +100,12 @@ def test_delta_plus_shift_ramps_off_next_to_entry_and_exit_layers(tangential):
                   < 0.3 * np.linalg.norm(unramped[near], axis=1) + 1e-30)
 
 
-def test_delta_plus_tangential_shift_is_tangential_next_to_walls():
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
+def test_delta_plus_tangential_shift_is_tangential_next_to_walls(pair_lists):
     """Within half a support of a wall row the gradient has no component along the wall normal n
     (the direction of sum_walls m_j grad_i W_ij), one support away it is whole; in between the
     fraction min(1, 2 (1 - r_w / support)) of it is taken away (reference)."""
-    s = delta_plus(True, seed=3)
+    s = delta_plus(True, seed=3, pair_lists=pair_lists)
     s.set_v(s.v0)
     s.set_drho(s.drho0)
     got = s.run()
@@ -139,11 +144,13 @@ def test_the_default_scheme_keeps_its_shift_next_to_layers():
     assert rel_err(got["concentration_gradient"][fluid], lind[fluid]) < TOL64
 
 
+@pytest.mark.parametrize("pair_lists", PAIR_LISTS)
 @pytest.mark.parametrize("tangential", [False, True])
-def test_three_delta_plus_steps_match_reference(tangential):
+def test_three_delta_plus_steps_match_reference(tangential, pair_lists):
     """Predictor-corrector with the density diffusion and Sun's shift at the fluid's max speed
     read back so far (0 at the first step), three steps; the shift is in the test."""
-    s = delta_plus(tangential, seed=5, body_force=2e-4, repulsion_strength=V_SCALE**2, plate_velocity=0.5 * V_SCALE)
+    s = delta_plus(tangential, seed=5, body_force=2e-4, repulsion_strength=V_SCALE**2, plate_velocity=0.5 * V_SCALE,
+                   pair_lists=pair_lists)
     s.set_v(s.v0)
     s.solver.update_pressure()
     ref, ref0 = reference_state(s), reference_state(s)

@@ -142,6 +142,7 @@ class Solver:
             # zero between evaluations: the pass that finishes the rates zeroes what it read
             pair_sums = k.PairSums()
             pair_sums.sums = wp.zeros((nc, n), dtype=k.PairSum, device=device)
+            pair_sums.ramps = wp.zeros((nc, n) if self.scheme.shift_ramps else (1, 1), dtype=k.RampSum, device=device)
         self.context = SolverContext(
             config=self.config, resolved=params, model=model, state=state, device=device, launcher=self.launcher,
             capacity=n, params=params.to_warp(), particles=particle_struct(model, state), neighbours=lists,

@@ -216,6 +216,7 @@ def build(config: KernelConfig) -> SimpleNamespace:
                            Particles=Particles, velocity_of=velocity_of, drho_of=drho_of,
                            Neighbours=structs.neighbour_struct(scalar), Rates=structs.rates_struct(scalar),
                            PairSum=structs.pair_sum_struct(scalar), PairSums=structs.pair_sums_struct(scalar),
+                           RampSum=structs.ramp_sum_struct(scalar),
                            StepControl=structs.control_struct(scalar), Pair=Pair, Index=Index,
                            n_images=config.n_images, image_bits=config.image_bits, image_point=image_point,
                            image_code=image_code, pair_vector=pair_vector, W=W, grad_W=grad_W, smoothing=kern,

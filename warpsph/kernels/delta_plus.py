@@ -1,5 +1,5 @@
-"""delta+-SPH (Sun, Colagrossi, Marrone & Zhang 2017, CMAME 315:25): its shifting pair term and
-the rate pass that sums it.
+"""delta+-SPH (Sun, Colagrossi, Marrone & Zhang 2017, CMAME 315:25): its shifting pair term,
+for the Morris rate passes (``rates_morris.py`` on full lists, ``rates_morris_pairs.py`` on half).
 
 delta+-SPH is delta-SPH (a density diffusion in the continuity equation; here Molteni &
 Colagrossi 2009's form, ``continuity.density_diffusion_pair``) with a particle shift after
@@ -16,7 +16,7 @@ core. Sun et al. write A h U dt as CFL Ma (2h)^2, i.e. A = 4 (``delta_plus``); t
 ``delta_plus_tangential`` variant takes 8 (``schemes/delta_plus.py``). The shift itself is the
 corrector's (``integrate.py``, with ``P.shift_flow_speed``).
 
-The rate pass is ``rates_morris``'s with this pair term in place of Lind's, and with the
+The rate pass is the Morris one with this pair term in place of Lind's, and with the
 shift ramped to zero next to the open boundaries' entry and exit layers (a truncated support
 there has a grad C that points out of the domain, and a shift along it would carry fluid out
 through the port); in the ``delta_plus_tangential`` variant also without its wall-normal part
@@ -32,7 +32,7 @@ import functools
 
 import warp as wp
 
-from . import common, rates_morris, smoothing
+from . import common, smoothing
 
 #: R of Sun et al. (2017)'s shift weight 1 + R (W_ij / W(dx))^4 (their n = 4)
 KERNEL_RATIO = 0.2
@@ -56,7 +56,8 @@ def build_pair(scalar):
 
 @functools.lru_cache(maxsize=None)
 def sun_term(config: common.KernelConfig):
-    """``term(P, nb, m_j, grad) -> vec3`` for ``rates_morris.build``: the pair above with W_ij."""
+    """``term(P, x_ij, r2, m_j, grad) -> vec3`` for ``rates_morris.build`` and
+    ``rates_morris_pairs.build``: the pair above with W_ij."""
     k = common.build(config)
     scalar = k.scalar
     sun_concentration_pair = build_pair(scalar)
@@ -65,37 +66,24 @@ def sun_term(config: common.KernelConfig):
         minus_half = scalar(-0.5)
 
         @wp.func
-        def w_ij(P: k.Params, nb: k.Pair, grad: k.vec3):
+        def w_ij(P: k.Params, x_ij: k.vec3, r2: scalar, grad: k.vec3):
             """W_ij from the gradient the pass has already formed: the Gaussian's grad_i W_ij =
             -2 W_ij / h^2 x_ij, so W_ij = -h^2/2 (grad . x_ij) / r^2 (no second exp, no sqrt)."""
-            return minus_half * wp.dot(grad, nb.x_ij) / (nb.r2 * P.inv_h * P.inv_h)
+            return minus_half * wp.dot(grad, x_ij) / (r2 * P.inv_h * P.inv_h)
 
     else:
 
         @wp.func
-        def w_ij(P: k.Params, nb: k.Pair, grad: k.vec3):
-            return k.W(wp.sqrt(nb.r2), P)
+        def w_ij(P: k.Params, x_ij: k.vec3, r2: scalar, grad: k.vec3):
+            return k.W(wp.sqrt(r2), P)
 
     @wp.func
-    def term(P: k.Params, nb: k.Pair, m_j: scalar, grad: k.vec3):
-        return sun_concentration_pair(m_j, w_ij(P, nb, grad), P.inv_w_dx, P.shift_kernel_ratio, grad)
+    def term(P: k.Params, x_ij: k.vec3, r2: scalar, m_j: scalar, grad: k.vec3):
+        return sun_concentration_pair(m_j, w_ij(P, x_ij, r2, grad), P.inv_w_dx, P.shift_kernel_ratio, grad)
 
     return term
-
-
-def build(config: common.KernelConfig, wall_tangential: bool = False):
-    """The delta+ rate kernel (continuity with density diffusion, momentum, Sun's gradient,
-    ramped off at port layers; with ``wall_tangential`` without its wall-normal part next to walls)."""
-    return rates_morris.build(config, sun_term(config), port_ramp=True, wall_tangential=wall_tangential)
 
 
 def inverse_w_at_dx(kernel: str, dim: int, h: float, dx: float) -> float:
     """1 / W(dx, h) [m^dim] (``Params.inv_w_dx``)."""
     return 1.0 / float(smoothing.value_numpy(kernel, dim, h, dx))
-
-
-def record(ctx, accel_max, wall_tangential: bool = False):
-    """The recorded (chunked) launch; ``accel_max``: the per-chunk slots of this evaluation's max |a|."""
-    return ctx.launcher.record(
-        build(ctx.config, wall_tangential), ctx.capacity,
-        lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, accel_max, offset, chunk])

@@ -19,20 +19,51 @@ from . import common, continuity, momentum, shifting, viscosity, walls
 
 @functools.lru_cache(maxsize=None)
 def lind_term(config: common.KernelConfig):
-    """``term(P, nb, m_j, grad) -> vec3``: Lind et al.'s m_j grad_i W_ij (``shifting.py``)."""
+    """``term(P, x_ij, r2, m_j, grad) -> vec3``: Lind et al.'s m_j grad_i W_ij (``shifting.py``)."""
     k = common.build(config)
     concentration_gradient_pair = shifting.build(k.scalar)
 
     @wp.func
-    def term(P: k.Params, nb: k.Pair, m_j: k.scalar, grad: k.vec3):
+    def term(P: k.Params, x_ij: k.vec3, r2: k.scalar, m_j: k.scalar, grad: k.vec3):
         return concentration_gradient_pair(m_j, grad)
 
     return term
 
 
 @functools.lru_cache(maxsize=None)
+def build_ramps(config: common.KernelConfig):
+    """``ramped(g, port_closeness, wall_direction, wall_closeness, port_ramp, wall_tangential) -> vec3``:
+    a fluid particle's shifting gradient with the ramps of :func:`build` (the flags are the
+    build's; ``port_closeness`` / ``wall_closeness``: the max over entry/exit / wall neighbours
+    of 1 - r / support; ``wall_direction``: the sum over wall neighbours of m_j grad_i W_ij)."""
+    k = common.build(config)
+    scalar, vec3 = k.scalar, k.vec3
+    one, two = scalar(1.0), scalar(2.0)
+
+    @wp.func
+    def tangential_near_walls(g: vec3, wall_direction: vec3, wall_closeness: scalar):
+        """g less min(1, 2 closeness) of its component along the wall normal."""
+        length = wp.length(wall_direction)
+        if length > scalar(0.0):
+            n = wall_direction / length
+            g = g - (wp.min(one, two * wall_closeness) * wp.dot(g, n)) * n
+        return g
+
+    @wp.func
+    def ramped(g: vec3, port_closeness: scalar, wall_direction: vec3, wall_closeness: scalar, port_ramp: int,
+               wall_tangential: int):
+        if wall_tangential != 0:
+            g = tangential_near_walls(g, wall_direction, wall_closeness)
+        if port_ramp != 0:
+            g = (one - port_closeness) * g
+        return g
+
+    return ramped
+
+
+@functools.lru_cache(maxsize=None)
 def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False, wall_tangential: bool = False):
-    """The rate kernel; ``shift_term(P, nb, m_j, grad) -> vec3`` is one pair's part of rho0 times
+    """The rate kernel; ``shift_term(P, x_ij, r2, m_j, grad) -> vec3`` is one pair's part of rho0 times
     the shifting gradient (None: :func:`lind_term`); with ``port_ramp`` the gradient of a fluid
     particle is scaled by min(1, r / support), r its distance to the nearest entry or exit
     particle, so that it vanishes at the layers and is whole one support away from them.
@@ -77,7 +108,7 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
             j = nb.j
             m_j = S.mass[j]
             rho_j = P.rho0 + S.drho[j]
-            acc.grad_c = acc.grad_c + shift_pair(P, nb, m_j, grad)
+            acc.grad_c = acc.grad_c + shift_pair(P, nb.x_ij, nb.r2, m_j, grad)
             if wp.static(port_ramp):
                 if nb.kind == ENTRY or nb.kind == EXIT:
                     acc.port_closeness = wp.max(acc.port_closeness, one - wp.sqrt(nb.r2) / P.support)
@@ -94,16 +125,8 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
         return acc
 
     loop = common.verlet_sum(config, pair, Centre, Sums)
-    two = scalar(2.0)
-
-    @wp.func
-    def tangential_near_walls(g: vec3, wall_direction: vec3, wall_closeness: scalar):
-        """g less min(1, 2 closeness) of its component along the wall normal."""
-        length = wp.length(wall_direction)
-        if length > scalar(0.0):
-            n = wall_direction / length
-            g = g - (wp.min(one, two * wall_closeness) * wp.dot(g, n)) * n
-        return g
+    ramped = build_ramps(config)
+    ramp_flags = (int(port_ramp), int(wall_tangential))
 
     @common.kernel
     def rates_morris(P: k.Params, S: k.Particles, N: k.Neighbours, R: k.Rates, accel_max: wp.array(dtype=scalar),
@@ -127,10 +150,9 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
             a = acc.accel + P.body_force
             R.accel[i] = a
             g = acc.grad_c / P.rho0
-            if wp.static(wall_tangential):
-                g = tangential_near_walls(g, acc.wall_direction, acc.wall_closeness)
-            if wp.static(port_ramp):
-                g = (one - acc.port_closeness) * g
+            if wp.static(port_ramp or wall_tangential):
+                g = ramped(g, acc.port_closeness, acc.wall_direction, acc.wall_closeness, wp.static(ramp_flags[0]),
+                           wp.static(ramp_flags[1]))
             R.concentration_gradient[i] = g
             wp.atomic_max(accel_max, chunk, wp.length(a))
         else:
@@ -139,9 +161,10 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
     return rates_morris
 
 
-def record(ctx, accel_max):
-    """The recorded (chunked) launch; ``accel_max``: the per-chunk slots of this evaluation's max |a|."""
+def record(ctx, accel_max, shift_term=None, port_ramp: bool = False, wall_tangential: bool = False):
+    """The recorded (chunked) launch; ``accel_max``: the per-chunk slots of this evaluation's max |a|;
+    the shift's term and ramps as :func:`build`'s."""
     return ctx.launcher.record(
-        build(ctx.config), ctx.capacity,
+        build(ctx.config, shift_term, port_ramp, wall_tangential), ctx.capacity,
         lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.rates, accel_max, offset, chunk],
         neighbours=True)

@@ -15,6 +15,12 @@ finishing pass (:func:`finish_rates`: a kernel after the evaluation at n, the co
 first step after the one at *) adds the chunk rows in chunk order, the body force and
 max |a|, and zeroes the rows for the next evaluation.
 
+The shifting gradient's pair term and its ramps are the build's, as for ``rates_morris.build``:
+Lind's grad C (the default scheme), or Sun et al.'s weighted one with the ramps next to the
+port layers and walls (delta+). A ramp's closeness is a maximum over a particle's neighbours,
+so it is the full-list pass's to the bit (the walls' direction, a sum, to its rounding); both
+go into ``H.ramps``.
+
 ``fuse_walls``: a wall row first extrapolates its dummy velocity (``kernels/wall_velocity.py``)
 -- its list holds every non-wall neighbour, and only its own row reads the dummy's velocity
 (every pair of a wall with a fluid particle is the wall's) -- so the separate wall pass and its
@@ -26,13 +32,15 @@ import functools
 
 import warp as wp
 
-from ..kinds import FLUID, INACTIVE, WALL
-from . import common, continuity, integrate, momentum, shifting, viscosity, walls
+from ..kinds import ENTRY, EXIT, FLUID, INACTIVE, WALL
+from . import common, continuity, integrate, momentum, rates_morris, viscosity, walls
 from . import wall_velocity as wall_velocity_kernels
 
 
 @functools.lru_cache(maxsize=None)
-def build(config: common.KernelConfig, fuse_walls: bool):
+def build(config: common.KernelConfig, fuse_walls: bool, shift_term=None, port_ramp: bool = False,
+          wall_tangential: bool = False):
+    """The pair pass; ``shift_term``, ``port_ramp``, ``wall_tangential``: as ``rates_morris.build``'s."""
     if config.pair_lists != "half":
         raise ValueError(f"rates_morris_pairs needs half lists, not {config.pair_lists!r}")
     k = common.build(config)
@@ -42,13 +50,32 @@ def build(config: common.KernelConfig, fuse_walls: bool):
     pressure_pair = momentum.build(scalar)
     morris_pair = viscosity.build(scalar, config.dim).morris_pair
     repulsion_pair = walls.build(scalar)
-    concentration_gradient_pair = shifting.build(scalar)
+    shift_pair = rates_morris.lind_term(config) if shift_term is None else shift_term
+    ramps = port_ramp or wall_tangential
     extrapolated = wall_velocity_kernels.build_extrapolation(config)
+    one = scalar(1.0)
+
+    @wp.func
+    def is_layer(kind: int):
+        return kind == ENTRY or kind == EXIT
+
+    @wp.func
+    def add_ramps(P: k.Params, kind_j: int, m_j: scalar, r2: scalar, grad: k.vec3, ramp: k.RampSum):
+        """Fluid particle's closeness to its neighbour j (an entry/exit or wall particle)."""
+        if wp.static(port_ramp):
+            if is_layer(kind_j):
+                ramp.port_closeness = wp.max(ramp.port_closeness, one - wp.sqrt(r2) / P.support)
+        if wp.static(wall_tangential):
+            if kind_j == WALL:
+                ramp.wall_closeness = wp.max(ramp.wall_closeness, one - wp.sqrt(r2) / P.support)
+                ramp.wall_direction = ramp.wall_direction + m_j * grad
+        return ramp
 
     @wp.struct
     class Centre:
         H: PairSums
         chunk: int
+        index: int
         kind: int
         fluid: int
         diffuse: int  # 1: fluid with density diffusion on
@@ -85,7 +112,10 @@ def build(config: common.KernelConfig, fuse_walls: bool):
             v_ij = c.v - S.v[j]
             p_j = S.pressure[j]
             if c.fluid != 0:
-                acc.concentration_gradient = acc.concentration_gradient + concentration_gradient_pair(m_j, grad)
+                acc.concentration_gradient = acc.concentration_gradient + shift_pair(P, nb.x_ij, nb.r2, m_j, grad)
+                if wp.static(ramps):
+                    if kj == WALL or is_layer(kj):
+                        c.H.ramps[c.chunk, c.index] = add_ramps(P, kj, m_j, nb.r2, grad, c.H.ramps[c.chunk, c.index])
                 acc.accel = acc.accel + pressure_pair(m_j, c.p, c.rho, p_j, rho_j, grad)
                 acc.accel = acc.accel + morris_pair(m_j, P.mu, P.mu, c.rho, rho_j, nb.x_ij, nb.r2, P.eta2, grad,
                                                     v_ij)
@@ -93,7 +123,10 @@ def build(config: common.KernelConfig, fuse_walls: bool):
                     acc.accel = acc.accel + repulsion_pair(nb.x_ij, wp.sqrt(nb.r2), P.repulsion_strength,
                                                            P.repulsion_cutoff)
             if fluid_j:
-                t.concentration_gradient = t.concentration_gradient + concentration_gradient_pair(c.mass, -grad)
+                t.concentration_gradient = t.concentration_gradient + shift_pair(P, -nb.x_ij, nb.r2, c.mass, -grad)
+                if wp.static(ramps):
+                    if c.kind == WALL or is_layer(c.kind):
+                        c.H.ramps[c.chunk, j] = add_ramps(P, c.kind, c.mass, nb.r2, -grad, c.H.ramps[c.chunk, j])
                 a_j = pressure_pair(c.mass, p_j, rho_j, c.p, c.rho, -grad)
                 a_j = a_j + morris_pair(c.mass, P.mu, P.mu, rho_j, c.rho, -nb.x_ij, nb.r2, P.eta2, -grad, -v_ij)
                 if c.kind == WALL and nb.r2 < P.repulsion_cutoff * P.repulsion_cutoff:
@@ -117,6 +150,7 @@ def build(config: common.KernelConfig, fuse_walls: bool):
         c = Centre()
         c.H = H
         c.chunk = chunk
+        c.index = i
         c.kind = ki
         c.fluid = wp.where(ki == FLUID, 1, 0)
         c.diffuse = wp.where(ki == FLUID and P.density_diffusion > scalar(0.0), 1, 0)
@@ -138,12 +172,28 @@ def build(config: common.KernelConfig, fuse_walls: bool):
 
 
 @functools.lru_cache(maxsize=None)
-def build_finish(config: common.KernelConfig):
-    """(finish_rates kernel, corrector that finishes the rates first)."""
+def build_finish(config: common.KernelConfig, port_ramp: bool = False, wall_tangential: bool = False):
+    """(finish_rates kernel, corrector that finishes the rates first); the ramps as :func:`build`'s."""
     k = common.build(config)
     scalar, vec3 = k.scalar, k.vec3
-    PairSum, PairSums, Rates = k.PairSum, k.PairSums, k.Rates
+    PairSum, PairSums, Rates, RampSum = k.PairSum, k.PairSums, k.Rates, k.RampSum
     correct = integrate.build_correct(config)
+    ramps = port_ramp or wall_tangential
+    ramped = rates_morris.build_ramps(config)
+    ramp_flags = (int(port_ramp), int(wall_tangential))
+
+    @wp.func
+    def ramped_gradient(H: PairSums, g: vec3, i: int):
+        """g with the ramps of the chunk rows' closeness (zeroed)."""
+        total = RampSum()
+        for c in range(H.ramps.shape[0]):
+            t = H.ramps[c, i]
+            total.port_closeness = wp.max(total.port_closeness, t.port_closeness)
+            total.wall_closeness = wp.max(total.wall_closeness, t.wall_closeness)
+            total.wall_direction = total.wall_direction + t.wall_direction
+            H.ramps[c, i] = RampSum()
+        return ramped(g, total.port_closeness, total.wall_direction, total.wall_closeness, wp.static(ramp_flags[0]),
+                      wp.static(ramp_flags[1]))
 
     @wp.func
     def finish(P: k.Params, S: k.Particles, H: PairSums, R: Rates, accel_max: wp.array(dtype=scalar), i: int,
@@ -165,7 +215,10 @@ def build_finish(config: common.KernelConfig):
         if ki == FLUID:
             a = total.accel + P.body_force
             R.accel[i] = a
-            R.concentration_gradient[i] = total.concentration_gradient / P.rho0
+            g = total.concentration_gradient / P.rho0
+            if wp.static(ramps):
+                g = ramped_gradient(H, g, i)
+            R.concentration_gradient[i] = g
             wp.atomic_max(accel_max, chunk, wp.length(a))
         else:
             R.accel[i] = vec3()
@@ -187,24 +240,25 @@ def build_finish(config: common.KernelConfig):
     return finish_rates, finish_and_correct
 
 
-def record(ctx, fuse_walls: bool):
-    """The recorded (chunked) pair pass; ``fuse_walls``: extrapolate the dummy velocities in it."""
+def record(ctx, fuse_walls: bool, shift_term=None, port_ramp: bool = False, wall_tangential: bool = False):
+    """The recorded (chunked) pair pass; ``fuse_walls``: extrapolate the dummy velocities in it;
+    the shift's term and ramps as :func:`build`'s."""
     return ctx.launcher.record(
-        build(ctx.config, fuse_walls), ctx.capacity,
+        build(ctx.config, fuse_walls, shift_term, port_ramp, wall_tangential), ctx.capacity,
         lambda offset, chunk: [ctx.params, ctx.particles, ctx.neighbours, ctx.pair_sums, offset, chunk],
         neighbours=True)
 
 
-def record_finish(ctx, accel_max):
+def record_finish(ctx, accel_max, port_ramp: bool = False, wall_tangential: bool = False):
     """The pass that finishes the rates; ``accel_max``: this evaluation's per-chunk max |a| slots."""
     return ctx.launcher.record(
-        build_finish(ctx.config)[0], ctx.capacity,
+        build_finish(ctx.config, port_ramp, wall_tangential)[0], ctx.capacity,
         lambda offset, chunk: [ctx.params, ctx.particles, ctx.pair_sums, ctx.rates, accel_max, offset, chunk])
 
 
-def record_finish_and_correct(ctx, accel_max):
+def record_finish_and_correct(ctx, accel_max, port_ramp: bool = False, wall_tangential: bool = False):
     """The corrector, finishing the rates of the evaluation at * first."""
     return ctx.launcher.record(
-        build_finish(ctx.config)[1], ctx.capacity,
+        build_finish(ctx.config, port_ramp, wall_tangential)[1], ctx.capacity,
         lambda offset, chunk: [ctx.params, ctx.particles, ctx.pair_sums, ctx.rates, ctx.neighbours, ctx.control,
                                accel_max, offset, chunk])

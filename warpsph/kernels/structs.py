@@ -11,6 +11,7 @@
   added to both of its particles, and a particle's pairs can lie in several chunks): chunk c
   adds into row c only, so no two threads write one element; the pass that finishes the rates
   adds the rows in chunk order (bit-stable for a given number of threads) and zeroes them.
+  ``ramps`` holds the same for the closeness that delta+ ramps its shift by.
 * ``StepControl`` (``T``): the step's dt and the fluid's speed read back with it (one-element
   device arrays, so that a recorded launch or a CUDA graph reads the current value) and the
   per-chunk maxima the corrector reduces into (displacement since the grid build, |v|).
@@ -133,12 +134,29 @@ def pair_sum_struct(scalar):
 
 
 @functools.lru_cache(maxsize=None)
+def ramp_sum_struct(scalar):
+    """One fluid particle's neighbourhood for the ramps of delta+'s shift (``kernels/rates_morris.py``):
+    maxima, so their order does not matter, and the direction toward the walls."""
+    vec3 = wp.types.vector(3, scalar)
+
+    @wp.struct
+    class RampSum:
+        port_closeness: scalar  # max over entry/exit neighbours of 1 - r / support
+        wall_closeness: scalar  # max over wall neighbours of 1 - r / support
+        wall_direction: vec3  # sum over wall neighbours of m_j grad_i W_ij
+
+    return RampSum
+
+
+@functools.lru_cache(maxsize=None)
 def pair_sums_struct(scalar):
     PairSum = pair_sum_struct(scalar)
+    RampSum = ramp_sum_struct(scalar)
 
     @wp.struct
     class PairSums:
         sums: wp.array2d(dtype=PairSum)  # (chunks, capacity): chunk c's partial sums per particle
+        ramps: wp.array2d(dtype=RampSum)  # as sums, for a shift with ramps ((1, 1) when none: unread)
 
     return PairSums
 

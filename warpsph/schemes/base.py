@@ -48,14 +48,14 @@ class ZeroSlots:
         self.slots.zero_()
 
 
-def _morris(ctx, accel_max) -> list:
-    return [rates_morris.record(ctx, accel_max)]
+def _morris(ctx, accel_max, scheme) -> list:
+    return [rates_morris.record(ctx, accel_max, **scheme.shift_options(ctx.config))]
 
 
-#: viscous term -> the rate passes of one evaluation, ``record(ctx, accel_max) -> [launch]``
+#: viscous term -> the rate passes of one evaluation, ``record(ctx, accel_max, scheme) -> [launch]``
 VISCOUS_TERMS: dict[str, Callable] = {
-    "morris": _morris,  # Morris et al. (1997): one fused loop
-    "strain": rates_strain.record,  # the paper's eqs. 9-10: strain rate, then momentum
+    "morris": _morris,  # Morris et al. (1997): one fused loop, with the scheme's shifting gradient
+    "strain": lambda ctx, accel_max, scheme: rates_strain.record(ctx, accel_max),  # the paper's eqs. 9-10
 }
 
 #: viscous terms with a half-list rate pass (``KernelConfig.pair_lists = "half"``)
@@ -93,6 +93,11 @@ class Scheme:
     half_lists: ClassVar[bool] = False
 
     density_diffusion: float = 0.0
+    #: the Morris pass's shift: ramped to zero next to the open boundaries' layers, and without
+    #: its wall-normal part next to walls (``kernels/rates_morris.build``); its pair term is
+    #: :meth:`shift_term`'s
+    port_ramp: ClassVar[bool] = False
+    wall_tangential: ClassVar[bool] = False
     #: the cell Reynolds number u_max dx / nu up to which the scheme keeps its particles ordered,
     #: for the guard's message on an unstable run (None: the guard's general CELL_REYNOLDS_LIMIT)
     cell_reynolds_limit: ClassVar[float | None] = None
@@ -113,12 +118,26 @@ class Scheme:
         (``kernels/structs.py``, after the scheme options; zero unless a scheme sets them);
         ``resolved``: the ResolvedParams filling it."""
 
+    def shift_term(self, config):
+        """The Morris pass's shifting pair term (``rates_morris.lind_term``'s signature; None: Lind's)."""
+        return None
+
+    def shift_options(self, config) -> dict:
+        """The shift's arguments of the Morris passes (``rates_morris.record``, ``rates_morris_pairs.record``)."""
+        return {"shift_term": self.shift_term(config), "port_ramp": self.port_ramp,
+                "wall_tangential": self.wall_tangential}
+
+    @property
+    def shift_ramps(self) -> bool:
+        """Whether the half-list pass needs the closeness sums of the ramps (``PairSums.ramps``)."""
+        return self.port_ramp or self.wall_tangential
+
     # -- assembling the passes --------------------------------------------------------------
     def wall_passes(self, ctx) -> list:
         return WALL_MODELS[self.wall_velocity](ctx)
 
     def rate_passes(self, ctx, accel_max) -> list:
-        return VISCOUS_TERMS[self.viscosity_model](ctx, accel_max)
+        return VISCOUS_TERMS[self.viscosity_model](ctx, accel_max, self)
 
     def supports_half_lists(self) -> bool:
         """Whether this scheme's step can run on half lists (``step_plan`` on a context whose
@@ -156,11 +175,12 @@ class Scheme:
         boundaries = list(boundary_launches)
         fuse_walls = self.wall_velocity == "extrapolated" and not boundaries
         walls = [] if fuse_walls else self.wall_passes(ctx)
-        pairs = rates_morris_pairs.record(ctx, fuse_walls)
+        pairs = rates_morris_pairs.record(ctx, fuse_walls, **self.shift_options(ctx.config))
+        ramps = {"port_ramp": self.port_ramp, "wall_tangential": self.wall_tangential}
         return StepPlan(
-            before_dt=(*walls, *boundaries, pairs, rates_morris_pairs.record_finish(ctx, ctx.accel_max[0])),
+            before_dt=(*walls, *boundaries, pairs, rates_morris_pairs.record_finish(ctx, ctx.accel_max[0], **ramps)),
             after_dt=(integrate.record_predictor(ctx), *walls, *boundaries, pairs,
-                      rates_morris_pairs.record_finish_and_correct(ctx, ctx.accel_max[1])),
+                      rates_morris_pairs.record_finish_and_correct(ctx, ctx.accel_max[1], **ramps)),
             refresh=tuple(self.wall_passes(ctx)),
         )
 

@@ -26,8 +26,12 @@ class DeltaPlusScheme(Scheme):
     wall_velocity = "extrapolated"
     shifting_coefficient = 4.0
     density_diffusion = 0.1
+    #: the shift ramps to zero next to port layers (a truncated support's grad C points out)
+    port_ramp = True
     #: the shift without its wall-normal part next to walls (``kernels/rates_morris.build``)
     wall_tangential = False
+    #: on the CPU each pair is evaluated once (kernels/rates_morris_pairs.py)
+    half_lists = True
     #: ordered and within 0.5 % of the start-up series at cell Re 30, 20 across (benchmarks/reynolds.py)
     cell_reynolds_limit = 30.0
 
@@ -43,8 +47,8 @@ class DeltaPlusScheme(Scheme):
         params.inv_w_dx = delta_plus.inverse_w_at_dx(n.kernel, n.dim, resolved.smoothing_length, n.dx)
         params.shift_flow_speed = 1
 
-    def rate_passes(self, ctx, accel_max) -> list:
-        return [delta_plus.record(ctx, accel_max, self.wall_tangential)]
+    def shift_term(self, config):
+        return delta_plus.sun_term(config)
 
 
 class DeltaPlusTangentialScheme(DeltaPlusScheme):
