@@ -428,3 +428,88 @@ def test_wavy_inlet_body_force_mass_balance_long():
     rate_out = np.polyfit(t, [c["right"] for c in crossed[39:]], 1)[0]
     assert rate_in == pytest.approx(rate_out, rel=0.01), (rate_in, rate_out)
     assert min(masses) >= 0.99 * m0 and max(masses) <= 1.01 * m0, (m0, min(masses), max(masses))
+
+
+# ---------------------------------------------------------------------------- the inflow ramp
+def _entry_speeds(sim):
+    """(slots, |v| of the entry particles, the inlet profile's speed at their lateral places)."""
+    spec = sim.boundaries.spec
+    kind, x = sim.state.kind.numpy(), sim.state.x.numpy()[:, :2].astype(np.float64)
+    v = np.linalg.norm(sim.state.v.numpy().astype(np.float64), axis=1)
+    slots, got, profile = [], [], []
+    for port in (p for p in spec.ports if p.kind == "inlet"):
+        s, t = port.coords(x)
+        mine = np.flatnonzero((kind == ENTRY) & (s < 0.5 * spec.dx) & (s > -spec.depth(port) - spec.dx)
+                              & (t >= 0) & (t <= port.width))
+        table = port.velocity.values(spec.table_size, port.width)
+        slots.append(mine)
+        got.append(v[mine])
+        profile.append(np.interp(t[mine] / port.width, np.linspace(0, 1, spec.table_size), table))
+    return np.concatenate(slots), np.concatenate(got), np.concatenate(profile)
+
+
+def test_an_inflow_ramp_raises_the_inlet_velocities_smoothly():
+    """inflow_ramp_time T: a step's entry particles move at (1 - cos(pi t / T)) / 2 of the
+    profile, t the step's start; none at t = 0, all of it from t = T on."""
+    from warpsph.cases import orthogonal_intersection_case
+
+    case = orthogonal_intersection_case(inlet_velocity=2e-3, n_across=6, branch_length=0.5e-3,
+                                        inflow_ramp_time=1e-3)
+    sim = Simulation(case, threads=1)
+    try:
+        spec = sim.boundaries.spec
+        factors = []
+        while sim.time < 1.3e-3:
+            start = sim.time
+            sim.step()
+            _, got, profile = _entry_speeds(sim)
+            factor = spec.inflow_scale(start)
+            assert got == pytest.approx(factor * profile, rel=1e-5, abs=1e-9 * profile.max()), (start, factor)
+            factors.append(factor)
+        assert factors[0] == 0.0 and factors[-1] == 1.0 and any(0.2 < f < 0.8 for f in factors)
+        assert np.all(np.diff(factors) >= 0)
+    finally:
+        sim.close()
+    assert spec.inflow_scale(0.5e-3) == pytest.approx(0.5)
+
+
+def test_a_run_resumed_inside_the_inflow_ramp_is_bit_for_bit():
+    from restarts import resumed_run
+    from warpsph.cases import orthogonal_intersection_case
+
+    # dt ~ 1.35e-4 s: 30 steps end inside a 6 ms ramp
+    case = orthogonal_intersection_case(inlet_velocity=2e-3, n_across=6, branch_length=0.5e-3,
+                                        inflow_ramp_time=6e-3)
+    straight = Simulation(case, threads=1)
+    for _ in range(30):
+        straight.step()
+    resumed = resumed_run(case, threads=1, before=12, after=18)
+    try:
+        assert 0.0 < resumed.boundaries.inflow_scale < 1.0
+        for name in ("x", "v", "drho"):
+            np.testing.assert_array_equal(getattr(resumed.state, name).numpy(), getattr(straight.state, name).numpy())
+    finally:
+        straight.close()
+        resumed.close()
+
+
+def test_an_inflow_ramp_needs_a_time_and_a_velocity_driving():
+    from warpsph.cases import orthogonal_intersection_case, varying_aperture_case
+
+    with pytest.raises(ParameterError, match="inflow_ramp_time must be a time >= 0"):
+        orthogonal_intersection_case(n_across=6, branch_length=0.5e-3, inflow_ramp_time=-1.0)
+    with pytest.raises(ParameterError, match="inflow_ramp_time is for driving 'velocity'"):
+        varying_aperture_case(n_across=6, inflow_ramp_time=1e-3)
+
+
+def test_the_density_guard_names_the_ramp_for_an_inflow_switched_on_at_once():
+    from warpsph.cases import orthogonal_intersection_case
+    from warpsph.guard import _impulsive_start
+
+    for ramp, named in ((0.0, True), (1e-3, False)):
+        sim = Simulation(orthogonal_intersection_case(n_across=6, branch_length=0.5e-3, inflow_ramp_time=ramp),
+                         threads=1)
+        try:
+            assert ("inflow_ramp_time" in _impulsive_start(sim)) is named
+        finally:
+            sim.close()

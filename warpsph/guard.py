@@ -134,8 +134,18 @@ def _density(sim, fluid, x, v, drho, tolerance: float, when: str) -> None:
             f"kg/m^3 (rho = {rho0 + drho[i]:.6g}; limit {tolerance:.1%}) {when}; likely cause: the sound "
             f"speed is too low for the flow (it is sized for {delta:.0%}; max |v| = {speed:.3e} m/s, "
             f"Mach {speed / sim.params.sound_speed:.3f}) or the time step too large, or the run is unstable or "
-            f"under-resolved (raise the resolution, or lower the velocity): {_causes(sim)}"
+            f"under-resolved (raise the resolution, or lower the velocity){_impulsive_start(sim)}: {_causes(sim)}"
         )
+
+
+def _impulsive_start(sim) -> str:
+    """A hint for a start-up transient: inlet velocities switched on at once."""
+    runtime = getattr(sim, "boundaries", None)
+    spec = getattr(runtime, "spec", None)
+    if spec is None or spec.inflow_ramp_time > 0 or not any(p.velocity is not None for p in spec.ports):
+        return ""
+    return (", or the start-up transient of the inflow switched on at once (ramp it: [case] inflow_ramp_time, "
+            "a few times the sound's crossing of the domain)")
 
 
 def _time_step(sim, fraction: float, when: str) -> None:

@@ -203,6 +203,11 @@ class OpenBoundaries:
     through the ports as an outflow above the inflow: docs/open_boundaries.md).
     volume_relaxation_time: how fast the correction relaxes [s] (0: fully every step; None:
     the sound's travel time between the farthest ports).
+    inflow_ramp_time: the prescribed inlet velocities rise from zero as (1 - cos(pi t / T)) / 2
+    over this time T [s] (0: at once, the paper's impulsive start). An impulsive inflow sends
+    an acoustic transient of |drho| / rho0 ~ u / c0 through the fluid, which at the paper's dx
+    in an intersection at Re 10 passed the guard's 5 % (docs/open_boundaries.md); a ramp over a
+    few sound crossings of the domain avoids it and leaves the steady state the same.
     """
 
     ports: list
@@ -213,6 +218,7 @@ class OpenBoundaries:
     wall_density: str = "fluid"
     volume_correction: bool = True
     volume_relaxation_time: float | None = None
+    inflow_ramp_time: float = 0.0
 
     def __post_init__(self):
         self.ports = [p if isinstance(p, OpenPort) else OpenPort.from_port(p) for p in self.ports]
@@ -228,6 +234,9 @@ class OpenBoundaries:
         tau = self.volume_relaxation_time
         if tau is not None and not (isinstance(tau, (int, float)) and math.isfinite(tau) and tau >= 0):
             raise ParameterError(f"volume_relaxation_time must be >= 0 [s] or None, got {tau!r}")
+        ramp = self.inflow_ramp_time
+        if isinstance(ramp, bool) or not (isinstance(ramp, (int, float)) and math.isfinite(ramp) and ramp >= 0):
+            raise ParameterError(f"inflow_ramp_time must be a time >= 0 [s] (0: no ramp), got {ramp!r}")
         if not (isinstance(self.n_layers, int) and self.n_layers >= 1):
             raise ParameterError(f"n_layers must be a positive integer, got {self.n_layers!r}")
 
@@ -263,6 +272,13 @@ class OpenBoundaries:
                 v[:, :2] = speed[:, None] * port.direction
             vel.append(v)
         return np.vstack(pos), np.concatenate(kinds), np.vstack(vel)
+
+    def inflow_scale(self, t: float) -> float:
+        """The factor of the prescribed inlet velocities at time ``t`` [s] (the ramp above)."""
+        T = float(self.inflow_ramp_time)
+        if T <= 0.0 or t >= T:
+            return 1.0
+        return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
 
     def extra_capacity(self) -> int:
         """Slots beyond the initial particles: one layer stack per inlet and two rows per outlet

@@ -74,6 +74,10 @@ class OpenBoundaryRuntime(Boundary):
             if q.velocity is not None:
                 table[b * n_tab:(b + 1) * n_tab] = q.velocity.check(n_tab, q.width, f"inlet {q.name!r}")
         p.profile = arr(table, scalar)
+        #: the factor of the prescribed inlet velocities in the next evaluations (the spec's ramp)
+        self.inflow_scale = spec.inflow_scale(ctx.state.time)
+        self._inflow_scale = arr([self.inflow_scale], scalar)
+        p.inflow_scale = self._inflow_scale
         p.table_size = n_tab
         p.sample_depth = spec.dx if spec.sample_depth is None else spec.sample_depth
         p.layer_dx = spec.dx
@@ -155,6 +159,13 @@ class OpenBoundaryRuntime(Boundary):
         self.free_slots = int(c[0])
         if self.spec.volume_correction:
             self._correct_volume(dt)
+        if self.spec.inflow_ramp_time > 0:
+            self._set_inflow_scale(self.spec.inflow_scale(self.ctx.state.time + dt))  # the next step's
+
+    def _set_inflow_scale(self, value: float) -> None:
+        if value != getattr(self, "inflow_scale", None):
+            self.inflow_scale = value
+            self._inflow_scale.fill_(value)
 
     def _correct_volume(self, dt: float) -> None:
         """Rescale the fluid's densities by volume / reference volume (the module docstring)."""
@@ -182,7 +193,8 @@ class OpenBoundaryRuntime(Boundary):
     def checkpoint_state(self) -> tuple[dict, dict]:
         arrays = {name: getattr(self.slots, name).numpy().copy() for name in _CHECKPOINTED}
         meta = {"created": self.created, "removed": self.removed, "free_slots": self.free_slots,
-                "initial_active": self.initial_active, "reference_volume": self.reference_volume}
+                "initial_active": self.initial_active, "reference_volume": self.reference_volume,
+                "inflow_scale": self.inflow_scale}
         return arrays, meta
 
     def restore_state(self, arrays: dict, meta: dict) -> None:
@@ -196,6 +208,7 @@ class OpenBoundaryRuntime(Boundary):
         self.created, self.removed = int(meta["created"]), int(meta["removed"])
         self.free_slots, self.initial_active = int(meta["free_slots"]), int(meta["initial_active"])
         self.reference_volume = float(meta.get("reference_volume", self.reference_volume))
+        self._set_inflow_scale(float(meta.get("inflow_scale", 1.0)))
 
     def _capacity_diagnosis(self) -> str:
         """Whether a capacity shortfall is a margin problem or the fluid piling up.

@@ -135,8 +135,12 @@ def case_from_domain(
     sections=(),
     info: dict | None = None,
     probe: tuple | None = None,
+    inflow_ramp_time: float = 0.0,
 ) -> Case:
     """A warpsph Case from a checked ``geometry.FlowDomain`` (see the module docstring).
+
+    inflow_ramp_time [s]: driving "velocity" only: the inlet velocities rise smoothly from zero
+    over this time (``OpenBoundaries.inflow_ramp_time``; 0: at once).
 
     probe: (x [m], y (M,) [m]) of the velocity-profile line, or None.
     sections: [(name, p0, p1, normal[, margin])] straight cross-sections [m] the studies integrate
@@ -152,6 +156,9 @@ def case_from_domain(
     """
     if driving not in DRIVINGS:
         raise ParameterError(f"driving must be one of {', '.join(DRIVINGS)}; got {driving!r}")
+    if driving != "velocity" and inflow_ramp_time:
+        raise ParameterError(f"inflow_ramp_time is for driving 'velocity' (it ramps the inlet velocities); with "
+                             f"driving {driving!r} nothing is prescribed at the inlets: drop inflow_ramp_time")
     if driving != "velocity" and inlet_velocity is not None:
         raise ParameterError(f"inlet_velocity is for driving 'velocity'; with driving {driving!r} the flow rate "
                              f"comes from the gradient: drop inlet_velocity or set driving = \"velocity\"")
@@ -195,7 +202,7 @@ def case_from_domain(
     if c0_pressure > c0_morris:
         fluid = FluidParams(density=density, viscosity=viscosity, sound_speed=c0_pressure)
     params = resolve(fluid, numerics, scales, body_force=body_force)
-    spec = OpenBoundaries(open_ports, dx, n_layers)
+    spec = OpenBoundaries(open_ports, dx, n_layers, inflow_ramp_time=inflow_ramp_time)
 
     # particles: fluid, port layers, walls. The port layers are OpenBoundaries' own layout:
     # round(width/dx) columns spread evenly over the segment, each particle's volume

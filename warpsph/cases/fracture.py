@@ -104,6 +104,7 @@ def varying_aperture_case(
     dx: float | None = None,
     driving: str = "body-force",
     profile: str = "poiseuille",
+    inflow_ramp_time: float = 0.0,
     density: float = exact.RHO_WATER,
     viscosity: float = exact.MU_WATER,
     scheme: str = "default",
@@ -124,6 +125,7 @@ def varying_aperture_case(
         dx: particle spacing [m], > 0 (None: 0.75 mm / n_across)
         driving: what drives the flow, one of body-force, velocity
         profile: inlet velocity profile for driving "velocity", one of poiseuille, uniform
+        inflow_ramp_time: the inlet velocities (driving velocity) rise from zero over this time [s], >= 0 (0: at once)
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
@@ -154,7 +156,7 @@ def varying_aperture_case(
     probe_y = np.linspace(float(lower(probe_x)), float(upper(probe_x)), 2 * round(VA_APERTURE / dx) + 1)[1:-1]
     return case_from_domain(dom, numerics, f"varying-aperture(a={a:g})", driving, inlet_velocity, gradient,
                             profile=profile, density=density, viscosity=viscosity,
-                            length_scale=float(e.min()),
+                            inflow_ramp_time=inflow_ramp_time, length_scale=float(e.min()),
                             sections=_channel_sections(xs, lower, upper, margin=2.0 * a + 2.0 * dx),
                             info={"a": a, "length": length, "mechanical_aperture": float(e.mean()),
                                   "min_aperture": float(e.min()), "max_aperture": float(e.max()),
@@ -195,7 +197,7 @@ def _intersection_sections(domain, walled):
 
 
 def _intersection_case(dom, alpha, width, branch_length, numerics, driving, inlet_velocity, profile, density,
-                       viscosity, name):
+                       viscosity, name, inflow_ramp_time):
     if driving != "velocity":
         raise ParameterError(f"{name}: an intersection is driven by its inlet velocities (driving 'velocity')")
     walled = _walled_lengths(alpha, width, branch_length)
@@ -204,7 +206,8 @@ def _intersection_case(dom, alpha, width, branch_length, numerics, driving, inle
                             sections=_intersection_sections(dom, walled),
                             info={"width": width, "branch_length": branch_length, "alpha_deg": alpha,
                                   "walled_length": walled,
-                                  "mechanical_aperture": width})
+                                  "mechanical_aperture": width},
+                            inflow_ramp_time=inflow_ramp_time)
     return case
 
 
@@ -216,6 +219,7 @@ def orthogonal_intersection_case(
     dx: float | None = None,
     profile: str = "poiseuille",
     driving: str = "velocity",
+    inflow_ramp_time: float = 0.0,
     density: float = exact.RHO_WATER,
     viscosity: float = exact.MU_WATER,
     scheme: str = "default",
@@ -233,6 +237,7 @@ def orthogonal_intersection_case(
         dx: particle spacing [m], > 0 (None: width / n_across)
         profile: inlet velocity profile, one of poiseuille, uniform
         driving: what drives the flow, one of velocity
+        inflow_ramp_time: the inlet velocities rise from zero over this time [s], >= 0 (0: an impulsive start)
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
@@ -247,7 +252,7 @@ def orthogonal_intersection_case(
     dom = from_geometry(geometry.orthogonal_intersection, width=width, branch_length=branch_length, dx=dx,
                   **kernel_reach(numerics))
     return _intersection_case(dom, 0.0, width, branch_length, numerics, driving, inlet_velocity, profile, density,
-                              viscosity, "orthogonal-intersection")
+                              viscosity, "orthogonal-intersection", inflow_ramp_time)
 
 
 def asymmetric_intersection_case(
@@ -259,6 +264,7 @@ def asymmetric_intersection_case(
     dx: float | None = None,
     profile: str = "poiseuille",
     driving: str = "velocity",
+    inflow_ramp_time: float = 0.0,
     density: float = exact.RHO_WATER,
     viscosity: float = exact.MU_WATER,
     scheme: str = "default",
@@ -277,6 +283,7 @@ def asymmetric_intersection_case(
         dx: particle spacing [m], > 0 (None: width / n_across)
         profile: inlet velocity profile, one of poiseuille, uniform
         driving: what drives the flow, one of velocity
+        inflow_ramp_time: the inlet velocities rise from zero over this time [s], >= 0 (0: an impulsive start)
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
         scheme: the named scheme, one of default, paper, delta_plus, delta_plus_tangential, tvf
@@ -295,7 +302,8 @@ def asymmetric_intersection_case(
     dom = from_geometry(geometry.asymmetric_intersection, float(alpha_deg), width=width, branch_length=branch_length,
                   dx=dx, **kernel_reach(numerics))
     return _intersection_case(dom, float(alpha_deg), width, branch_length, numerics, driving, inlet_velocity,
-                              profile, density, viscosity, f"asymmetric-intersection(alpha={alpha_deg:g})")
+                              profile, density, viscosity, f"asymmetric-intersection(alpha={alpha_deg:g})",
+                              inflow_ramp_time)
 
 
 from .polyline import polyline_case  # noqa: E402  (a user's fracture, in its own module)

@@ -27,6 +27,7 @@ def polyline_case(
     driving: str = "velocity",
     flow_axis=(1.0, 0.0),
     profile: str = "poiseuille",
+    inflow_ramp_time: float = 0.0,
     scale: float = 1.0,
     density: float = exact.RHO_WATER,
     viscosity: float = exact.MU_WATER,
@@ -50,6 +51,7 @@ def polyline_case(
         driving: what drives the flow, one of velocity, body-force
         flow_axis: direction of the body force for driving "body-force", a pair (x, y)
         profile: inlet velocity profile for driving "velocity", one of poiseuille, uniform
+        inflow_ramp_time: the inlet velocities (driving velocity) rise from zero over this time [s], >= 0 (0: at once)
         scale: factor from the coordinates of the files and lists to metres [-], > 0
         density: reference density rho0 [kg/m^3], > 0
         viscosity: dynamic viscosity mu [Pa s], > 0
@@ -105,7 +107,7 @@ def polyline_case(
         sections.append((port.name, tuple(port.p0 + shift), tuple(port.p1 + shift), tuple(port.direction)))
     return case_from_domain(dom, numerics, "polyline", driving, inlet_velocity, gradient, flow_axis, profile,
                             density=density, viscosity=viscosity, sections=sections,
-                            info={"mechanical_aperture": min(p.width for p in dom.ports)})
+                            inflow_ramp_time=inflow_ramp_time, info={"mechanical_aperture": min(p.width for p in dom.ports)})
 
 
 __all__ = ["polyline_case"]

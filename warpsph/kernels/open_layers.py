@@ -105,13 +105,14 @@ def build(config: common.KernelConfig):
 
     @wp.func
     def profile_speed(ports: Ports, b: int, t: scalar):
-        """The inlet table at lateral position t: linear between nodes t_k = k length / (n - 1)."""
+        """The inlet table at lateral position t: linear between nodes t_k = k length / (n - 1),
+        times the inflow ramp's factor."""
         n = ports.table_size
         u = wp.clamp(t / ports.length[b], zero, one) * scalar(n - 1)
         k0 = wp.min(int(wp.floor(u)), n - 2)
         f = u - scalar(k0)
         base = b * n
-        return (one - f) * ports.profile[base + k0] + f * ports.profile[base + k0 + 1]
+        return ((one - f) * ports.profile[base + k0] + f * ports.profile[base + k0 + 1]) * ports.inflow_scale[0]
 
     @common.kernel
     def set_layer_state(P: Params, S: Particles, N: Neighbours, ports: Ports, offset: int):

@@ -49,6 +49,7 @@ def build(scalar):
         density_mode: wp.array(dtype=wp.int32)  # DENSITY_FROM_FLUID | DENSITY_PRESCRIBED
         drho_value: wp.array(dtype=scalar)  # prescribed rho - rho0 [kg/m^3]
         profile: wp.array(dtype=scalar)  # (count * table_size,) inlet speeds at t_k = k length / (n - 1) [m/s]
+        inflow_scale: wp.array(dtype=scalar)  # (1,): the inflow ramp's factor of the profile now (host-set)
         table_size: int
         sample_depth: scalar  # how far inside the domain from-fluid layers sample the fluid [m]
         layer_dx: scalar  # layer spacing [m]
