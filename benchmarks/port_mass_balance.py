@@ -123,8 +123,8 @@ def periodic_run(n_across: int, end_time: float, samples: int = 20) -> dict:
 
 
 def intersection_run(which: str, reynolds: float, n_across: int, correction: bool, end_factor: float,
-                     samples: int = 40) -> dict:
-    """One intersection run: see the module docstring (3)."""
+                     samples: int = 40, inflow_ramp_time: float = 0.0, threads: int = 2) -> dict:
+    """One intersection run: see the module docstring (3); ``inflow_ramp_time``: the cases' ramp [s]."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
     import reference as R
     from warpsph import exact
@@ -135,13 +135,13 @@ def intersection_run(which: str, reynolds: float, n_across: int, correction: boo
 
     width = 0.5e-3
     v = reynolds * exact.MU_WATER / exact.RHO_WATER / width
-    case = (orthogonal_intersection_case(inlet_velocity=v, width=width, n_across=n_across) if which == "orthogonal"
-            else asymmetric_intersection_case(45.0, inlet_velocity=v, width=width, n_across=n_across))
+    kw = dict(inlet_velocity=v, width=width, n_across=n_across, inflow_ramp_time=inflow_ramp_time)
+    case = (orthogonal_intersection_case(**kw) if which == "orthogonal" else asymmetric_intersection_case(45.0, **kw))
     case.open_boundaries.volume_correction = correction
     rho0, dx = case.params.fluid.density, case.params.numerics.dx
     end_time = end_factor * default_end_time(case)
     t0 = time.perf_counter()
-    sim = Simulation(case, threads=2)
+    sim = Simulation(case, threads=threads)
     try:
         rt = sim.boundaries
         ports = rt.spec.ports
@@ -194,6 +194,9 @@ def main(argv=None) -> int:
                     help="intersection runs: with and/or without OpenBoundaries.volume_correction")
     ap.add_argument("--end-factor", type=float, default=3.0,
                     help="intersection runs: this many times the runner's default end time")
+    ap.add_argument("--inflow-ramp-time", type=float, default=0.0,
+                    help="intersection runs: the inlet velocities rise from zero over this time [s] (0: at once)")
+    ap.add_argument("--threads", type=int, default=2, help="intersection runs: threads per run")
     ap.add_argument("--no-record", action="store_true", help="print only; do not append to results.md")
     args = ap.parse_args(argv)
 
@@ -234,7 +237,7 @@ def main(argv=None) -> int:
             for re_ in args.reynolds:
                 for correction in {"both": (False, True), "on": (True,), "off": (False,)}[args.volume_correction]:
                     r = intersection_run(name, re_, args.intersection_across, correction, args.end_factor,
-                                         args.intersection_samples)
+                                         args.intersection_samples, args.inflow_ramp_time, args.threads)
                     q = r["sections"]
                     xlines.append(f"| {name} | {re_:g} | {r['across']} | {'on' if correction else 'off'} | "
                                   f"{r['end_time']:.3f} | {q['left'] * 1e6:.4f}, {q['down'] * 1e6:.4f} | "
@@ -243,7 +246,8 @@ def main(argv=None) -> int:
                     print(xlines[-1], flush=True)
         sections.append("Intersections, velocity inlets (Poiseuille profile), p = 0 outlets; sections: mass flow "
                         f"rate / rho0 through each branch's cross-section, mean over the second half's "
-                        f"{args.intersection_samples // 2} samples; "
+                        f"{args.intersection_samples // 2} samples; inlet velocities ramped from zero over "
+                        f"{args.inflow_ramp_time:g} s (0: switched on at once); "
                         "domain mass: particles weighted by how far they are across a port, slope over the second "
                         "half and value at the end, relative to the start:\n\n" + "\n".join(xlines))
     body = "(`python benchmarks/port_mass_balance.py " + " ".join(argv if argv is not None else sys.argv[1:]) + \
