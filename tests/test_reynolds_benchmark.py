@@ -74,3 +74,11 @@ def test_a_short_wavy_row():
     text = wavy_periodic.table([row])
     assert "| delta_plus | 0.05 | 1 |" in text
     assert f"| {row['v_ratio_mass'] / 0.9 - 1.0:+.2%} |" in text
+
+
+def test_the_cost_table_runs_each_spec_on_its_lists():
+    """``scheme@full`` / ``scheme@half`` in --cost-steps: the row says the lists it ran on."""
+    body = reynolds.cost(["default", "delta_plus@half", "delta_plus@full"], 8, 5, None, "fp32", 1, 2, rounds=1)
+    rows = [line.split("|")[1:3] for line in body.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    assert [(s.strip(), lists.strip()) for s, lists in rows] == [
+        ("default", "half"), ("delta_plus", "half"), ("delta_plus", "full")]
