@@ -143,3 +143,22 @@ def test_a_resumed_study_keeps_the_rows_it_does_not_rerun(tmp_path, monkeypatch)
     by_re = {r["reynolds_target"]: r for r in rows}
     assert set(by_re) == {0.1, 1.0, 10.0, 20.0} and len(rows) == 4
     assert by_re[0.1] is old[0] and by_re[10.0] is old[2] and by_re[1.0].get("new") and by_re[20.0].get("new")
+
+
+def test_a_point_started_from_the_fit_sizes_its_sound_speed_with_a_margin():
+    """The fit's start: the local cubic law's field times the expected ratio, and the sound
+    speed's velocity START_SPEED_FACTOR times that field's scaled peak."""
+    from warpsph.analysis import rough_fracture_study as study
+    from warpsph.cases import rough_fracture
+
+    small = dict(relative_std=0.1, seed=1, n_across=6, length=4e-4, mean_aperture=1e-4, surface_cells=32)
+    rows = _forchheimer_rows()
+    for r in rows:
+        r["n_across"] = 6
+    force, ratio = study.driving_from_rows(rows, 20.0)
+    case, _ = study._case(dict(small, reynolds=20.0), None, rows)
+    plain = rough_fracture(body_force=force, initial_flow="reynolds", expected_flow_ratio=ratio,
+                           **{k: small[k] for k in small if k != "n_across"}, n_across=6)
+    assert case.info["body_force"] == pytest.approx(force)
+    assert case.params.scales.velocity == pytest.approx(study.START_SPEED_FACTOR * plain.params.scales.velocity)
+    assert case.info["expected_flow_ratio"] == pytest.approx(ratio)

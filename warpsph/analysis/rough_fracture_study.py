@@ -40,18 +40,19 @@ from ..errors import CapacityError, InstabilityError
 from ..io.files import atomic_path, write_json_atomic
 from ..simulation import Simulation
 from .flow3d import flow_rate, neighbour_counts, run_to_steady
+from .rough_fracture_states import DEFAULT_ACROSS, fracture_key, load_state, save_state, state_path
 
 #: the non-linear share -grad p of B q^2 / (A q + B q^2) whose Re the study reports
 NONLINEAR_SHARE = 0.1
-DEFAULTS = {"hurst": 0.8, "mean_aperture": 2.0e-4, "length": 0.8e-3, "n_across": 10, "rel_tol": 1.0e-3,
-            "max_windows": 20.0, "surface_cells": 128}
+DEFAULTS = {"hurst": 0.8, "mean_aperture": 2.0e-4, "length": 0.8e-3, "n_across": DEFAULT_ACROSS,
+            "rel_tol": 1.0e-3, "max_windows": 20.0, "surface_cells": 128}
 #: the sound speed of a continued point takes V = this times the fastest fluid speed of the
 #: previous steady state, scaled by the ratio of the body forces
 SPEED_MARGIN = 1.3
-
-
-def fracture_key(p: dict) -> tuple:
-    return (p["relative_std"], p["seed"], p.get("n_across", DEFAULTS["n_across"]))
+#: a point started from its fracture's fit takes V = this times the Reynolds field's peak scaled
+#: by the fit's flow ratio: that peak fell 1.25 / 1.32 times below the SPH's in the start-up of
+#: sigma 0.2 / 0.3 at Re 20 (10 across), whose runs then passed the density guard at Mach 0.13
+START_SPEED_FACTOR = 2.0
 
 
 def driving_from_rows(earlier: list[dict], reynolds: float) -> tuple[float, float] | None:
@@ -93,7 +94,10 @@ def _case(point: dict, start: dict | None, earlier: list[dict] | None = None):
         if guess is None:
             return rough_fracture(reynolds=p["reynolds"], initial_flow="reynolds", **kwargs), p
         force, ratio = guess
-        return rough_fracture(body_force=force, initial_flow="reynolds", expected_flow_ratio=ratio, **kwargs), p
+        case = rough_fracture(body_force=force, initial_flow="reynolds", expected_flow_ratio=ratio, **kwargs)
+        speed = START_SPEED_FACTOR * case.params.scales.velocity
+        return rough_fracture(body_force=force, initial_flow="reynolds", expected_flow_ratio=ratio,
+                              velocity_scale=speed, **kwargs), p
     force = start["body_force"] * p["reynolds"] / start["re_sph"]
     speed = SPEED_MARGIN * start["speed_max"] * force / start["body_force"]
     return rough_fracture(body_force=force, velocity_scale=speed, **kwargs), p
@@ -251,34 +255,6 @@ def markdown_tables(result: dict) -> str:
         lines.append(f"| {c['relative_std']:g} | {c['seed']} | {c['reynolds_target']:g} | {c['coarse']} -> "
                      f"{c['fine']} | {c['particles_fine']} | {c['e_h_change']:+.2%} |")
     return "\n".join(lines)
-
-
-#: the folder (under the study's) of each fracture's last steady state
-STATE_DIR = "states"
-
-
-def state_path(out_dir, key: tuple) -> Path:
-    sigma, seed, across = key
-    return Path(out_dir) / STATE_DIR / f"sigma{sigma:g}_seed{seed}_across{across}.npz"
-
-
-def save_state(out_dir, state: dict) -> None:
-    """A point's final state (:func:`study_point`), for the next point of its fracture."""
-    path = state_path(out_dir, fracture_key(state["point"]))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    meta = {k: v for k, v in state.items() if k not in ("x", "v", "drho")}
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        np.savez(f, x=state["x"], v=state["v"], drho=state["drho"], meta=json.dumps(meta))
-
-
-def load_state(out_dir, key: tuple) -> dict | None:
-    path = state_path(out_dir, key)
-    if not path.exists():
-        return None
-    with np.load(path) as data:
-        state = json.loads(str(data["meta"]))
-        state.update(x=data["x"], v=data["v"], drho=data["drho"])
-    return state if fracture_key(state["point"]) == key else None
 
 
 def run_study(points: list[dict], out_dir, threads: int | None = None, log=print, stem: str = "rough_fracture",
