@@ -46,5 +46,3 @@ def load_state(out_dir, key: tuple) -> dict | None:
         state = json.loads(str(data["meta"]))
         state.update(x=data["x"], v=data["v"], drho=data["drho"])
     return state if fracture_key(state["point"]) == key else None
-
-

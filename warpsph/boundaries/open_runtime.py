@@ -163,7 +163,7 @@ class OpenBoundaryRuntime(Boundary):
             self._set_inflow_scale(self.spec.inflow_scale(self.ctx.state.time + dt))  # the next step's
 
     def _set_inflow_scale(self, value: float) -> None:
-        if value != getattr(self, "inflow_scale", None):
+        if value != self.inflow_scale:
             self.inflow_scale = value
             self._inflow_scale.fill_(value)
 

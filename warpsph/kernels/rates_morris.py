@@ -10,6 +10,7 @@ part next to walls (``wall_tangential``)."""
 
 
 import functools
+from types import SimpleNamespace
 
 import warp as wp
 
@@ -31,14 +32,38 @@ def lind_term(config: common.KernelConfig):
 
 
 @functools.lru_cache(maxsize=None)
-def build_ramps(config: common.KernelConfig):
-    """``ramped(g, port_closeness, wall_direction, wall_closeness, port_ramp, wall_tangential) -> vec3``:
-    a fluid particle's shifting gradient with the ramps of :func:`build` (the flags are the
-    build's; ``port_closeness`` / ``wall_closeness``: the max over entry/exit / wall neighbours
-    of 1 - r / support; ``wall_direction``: the sum over wall neighbours of m_j grad_i W_ij)."""
+def build_ramps(config: common.KernelConfig, port_ramp: bool, wall_tangential: bool):
+    """The ramps of :func:`build`'s shift, on a fluid particle's ``RampSum`` (both list kinds use them):
+
+    * ``involves(kind_j) -> bool``: whether a neighbour of that kind adds to the sum;
+    * ``add(P, kind_j, m_j, r2, grad, ramp) -> RampSum``: neighbour j's part (the closeness
+      1 - r / support to entry/exit and to wall particles, maxima; the walls' direction, a sum
+      of m_j grad_i W_ij);
+    * ``apply(g, ramp) -> vec3``: the gradient with the ramps."""
     k = common.build(config)
-    scalar, vec3 = k.scalar, k.vec3
+    scalar, vec3, RampSum = k.scalar, k.vec3, k.RampSum
     one, two = scalar(1.0), scalar(2.0)
+
+    @wp.func
+    def involves(kind_j: int):
+        if wp.static(port_ramp):
+            if kind_j == ENTRY or kind_j == EXIT:
+                return True
+        if wp.static(wall_tangential):
+            if kind_j == WALL:
+                return True
+        return False
+
+    @wp.func
+    def add(P: k.Params, kind_j: int, m_j: scalar, r2: scalar, grad: vec3, ramp: RampSum):
+        if wp.static(port_ramp):
+            if kind_j == ENTRY or kind_j == EXIT:
+                ramp.port_closeness = wp.max(ramp.port_closeness, one - wp.sqrt(r2) / P.support)
+        if wp.static(wall_tangential):
+            if kind_j == WALL:
+                ramp.wall_closeness = wp.max(ramp.wall_closeness, one - wp.sqrt(r2) / P.support)
+                ramp.wall_direction = ramp.wall_direction + m_j * grad
+        return ramp
 
     @wp.func
     def tangential_near_walls(g: vec3, wall_direction: vec3, wall_closeness: scalar):
@@ -50,15 +75,14 @@ def build_ramps(config: common.KernelConfig):
         return g
 
     @wp.func
-    def ramped(g: vec3, port_closeness: scalar, wall_direction: vec3, wall_closeness: scalar, port_ramp: int,
-               wall_tangential: int):
-        if wall_tangential != 0:
-            g = tangential_near_walls(g, wall_direction, wall_closeness)
-        if port_ramp != 0:
-            g = (one - port_closeness) * g
+    def apply(g: vec3, ramp: RampSum):
+        if wp.static(wall_tangential):
+            g = tangential_near_walls(g, ramp.wall_direction, ramp.wall_closeness)
+        if wp.static(port_ramp):
+            g = (one - ramp.port_closeness) * g
         return g
 
-    return ramped
+    return SimpleNamespace(involves=involves, add=add, apply=apply, any=port_ramp or wall_tangential)
 
 
 @functools.lru_cache(maxsize=None)
@@ -79,7 +103,7 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
     morris_pair = viscosity.build(scalar, config.dim).morris_pair
     repulsion_pair = walls.build(scalar)
     shift_pair = lind_term(config) if shift_term is None else shift_term
-    one = scalar(1.0)
+    ramps = build_ramps(config, port_ramp, wall_tangential)
 
     @wp.struct
     class Centre:
@@ -95,9 +119,7 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
         accel: vec3
         grad_c: vec3
         count: int
-        port_closeness: scalar  # max over entry/exit neighbours of 1 - r / support (port_ramp)
-        wall_closeness: scalar  # max over wall neighbours of 1 - r / support (wall_tangential)
-        wall_direction: vec3  # sum over wall neighbours of m_j grad_i W_ij: toward the wall (wall_tangential)
+        ramp: k.RampSum  # the ramps' closeness and the walls' direction (build_ramps)
 
     @wp.func
     def pair(P: k.Params, S: k.Particles, N: k.Neighbours, c: Centre, nb: k.Pair, acc: Sums):
@@ -109,13 +131,8 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
             m_j = S.mass[j]
             rho_j = P.rho0 + S.drho[j]
             acc.grad_c = acc.grad_c + shift_pair(P, nb.x_ij, nb.r2, m_j, grad)
-            if wp.static(port_ramp):
-                if nb.kind == ENTRY or nb.kind == EXIT:
-                    acc.port_closeness = wp.max(acc.port_closeness, one - wp.sqrt(nb.r2) / P.support)
-            if wp.static(wall_tangential):
-                if nb.kind == WALL:
-                    acc.wall_closeness = wp.max(acc.wall_closeness, one - wp.sqrt(nb.r2) / P.support)
-                    acc.wall_direction = acc.wall_direction + m_j * grad
+            if wp.static(ramps.any):
+                acc.ramp = ramps.add(P, nb.kind, m_j, nb.r2, grad, acc.ramp)
             acc.accel = acc.accel + pressure_pair(m_j, c.p, c.rho, S.pressure[j], rho_j, grad)
             acc.accel = acc.accel + morris_pair(m_j, P.mu, P.mu, c.rho, rho_j, nb.x_ij, nb.r2, P.eta2, grad,
                                                 c.v - S.v[j])
@@ -125,8 +142,6 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
         return acc
 
     loop = common.verlet_sum(config, pair, Centre, Sums)
-    ramped = build_ramps(config)
-    ramp_flags = (int(port_ramp), int(wall_tangential))
 
     @common.kernel
     def rates_morris(P: k.Params, S: k.Particles, N: k.Neighbours, R: k.Rates, accel_max: wp.array(dtype=scalar),
@@ -150,9 +165,8 @@ def build(config: common.KernelConfig, shift_term=None, port_ramp: bool = False,
             a = acc.accel + P.body_force
             R.accel[i] = a
             g = acc.grad_c / P.rho0
-            if wp.static(port_ramp or wall_tangential):
-                g = ramped(g, acc.port_closeness, acc.wall_direction, acc.wall_closeness, wp.static(ramp_flags[0]),
-                           wp.static(ramp_flags[1]))
+            if wp.static(ramps.any):
+                g = ramps.apply(g, acc.ramp)
             R.concentration_gradient[i] = g
             wp.atomic_max(accel_max, chunk, wp.length(a))
         else:

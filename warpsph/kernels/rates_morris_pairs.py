@@ -32,7 +32,7 @@ import functools
 
 import warp as wp
 
-from ..kinds import ENTRY, EXIT, FLUID, INACTIVE, WALL
+from ..kinds import FLUID, INACTIVE, WALL
 from . import common, continuity, integrate, momentum, rates_morris, viscosity, walls
 from . import wall_velocity as wall_velocity_kernels
 
@@ -51,25 +51,8 @@ def build(config: common.KernelConfig, fuse_walls: bool, shift_term=None, port_r
     morris_pair = viscosity.build(scalar, config.dim).morris_pair
     repulsion_pair = walls.build(scalar)
     shift_pair = rates_morris.lind_term(config) if shift_term is None else shift_term
-    ramps = port_ramp or wall_tangential
+    ramps = rates_morris.build_ramps(config, port_ramp, wall_tangential)
     extrapolated = wall_velocity_kernels.build_extrapolation(config)
-    one = scalar(1.0)
-
-    @wp.func
-    def is_layer(kind: int):
-        return kind == ENTRY or kind == EXIT
-
-    @wp.func
-    def add_ramps(P: k.Params, kind_j: int, m_j: scalar, r2: scalar, grad: k.vec3, ramp: k.RampSum):
-        """Fluid particle's closeness to its neighbour j (an entry/exit or wall particle)."""
-        if wp.static(port_ramp):
-            if is_layer(kind_j):
-                ramp.port_closeness = wp.max(ramp.port_closeness, one - wp.sqrt(r2) / P.support)
-        if wp.static(wall_tangential):
-            if kind_j == WALL:
-                ramp.wall_closeness = wp.max(ramp.wall_closeness, one - wp.sqrt(r2) / P.support)
-                ramp.wall_direction = ramp.wall_direction + m_j * grad
-        return ramp
 
     @wp.struct
     class Centre:
@@ -113,9 +96,9 @@ def build(config: common.KernelConfig, fuse_walls: bool, shift_term=None, port_r
             p_j = S.pressure[j]
             if c.fluid != 0:
                 acc.concentration_gradient = acc.concentration_gradient + shift_pair(P, nb.x_ij, nb.r2, m_j, grad)
-                if wp.static(ramps):
-                    if kj == WALL or is_layer(kj):
-                        c.H.ramps[c.chunk, c.index] = add_ramps(P, kj, m_j, nb.r2, grad, c.H.ramps[c.chunk, c.index])
+                if wp.static(ramps.any):
+                    if ramps.involves(kj):
+                        c.H.ramps[c.chunk, c.index] = ramps.add(P, kj, m_j, nb.r2, grad, c.H.ramps[c.chunk, c.index])
                 acc.accel = acc.accel + pressure_pair(m_j, c.p, c.rho, p_j, rho_j, grad)
                 acc.accel = acc.accel + morris_pair(m_j, P.mu, P.mu, c.rho, rho_j, nb.x_ij, nb.r2, P.eta2, grad,
                                                     v_ij)
@@ -124,9 +107,9 @@ def build(config: common.KernelConfig, fuse_walls: bool, shift_term=None, port_r
                                                            P.repulsion_cutoff)
             if fluid_j:
                 t.concentration_gradient = t.concentration_gradient + shift_pair(P, -nb.x_ij, nb.r2, c.mass, -grad)
-                if wp.static(ramps):
-                    if c.kind == WALL or is_layer(c.kind):
-                        c.H.ramps[c.chunk, j] = add_ramps(P, c.kind, c.mass, nb.r2, -grad, c.H.ramps[c.chunk, j])
+                if wp.static(ramps.any):
+                    if ramps.involves(c.kind):
+                        c.H.ramps[c.chunk, j] = ramps.add(P, c.kind, c.mass, nb.r2, -grad, c.H.ramps[c.chunk, j])
                 a_j = pressure_pair(c.mass, p_j, rho_j, c.p, c.rho, -grad)
                 a_j = a_j + morris_pair(c.mass, P.mu, P.mu, rho_j, c.rho, -nb.x_ij, nb.r2, P.eta2, -grad, -v_ij)
                 if c.kind == WALL and nb.r2 < P.repulsion_cutoff * P.repulsion_cutoff:
@@ -178,13 +161,12 @@ def build_finish(config: common.KernelConfig, port_ramp: bool = False, wall_tang
     scalar, vec3 = k.scalar, k.vec3
     PairSum, PairSums, Rates, RampSum = k.PairSum, k.PairSums, k.Rates, k.RampSum
     correct = integrate.build_correct(config)
-    ramps = port_ramp or wall_tangential
-    ramped = rates_morris.build_ramps(config)
-    ramp_flags = (int(port_ramp), int(wall_tangential))
+    ramps = rates_morris.build_ramps(config, port_ramp, wall_tangential)
 
     @wp.func
     def ramped_gradient(H: PairSums, g: vec3, i: int):
-        """g with the ramps of the chunk rows' closeness (zeroed)."""
+        """g with the ramps of the chunk rows' sums (zeroed): maxima of the closeness, the sum of
+        the walls' direction."""
         total = RampSum()
         for c in range(H.ramps.shape[0]):
             t = H.ramps[c, i]
@@ -192,8 +174,7 @@ def build_finish(config: common.KernelConfig, port_ramp: bool = False, wall_tang
             total.wall_closeness = wp.max(total.wall_closeness, t.wall_closeness)
             total.wall_direction = total.wall_direction + t.wall_direction
             H.ramps[c, i] = RampSum()
-        return ramped(g, total.port_closeness, total.wall_direction, total.wall_closeness, wp.static(ramp_flags[0]),
-                      wp.static(ramp_flags[1]))
+        return ramps.apply(g, total)
 
     @wp.func
     def finish(P: k.Params, S: k.Particles, H: PairSums, R: Rates, accel_max: wp.array(dtype=scalar), i: int,
@@ -216,7 +197,7 @@ def build_finish(config: common.KernelConfig, port_ramp: bool = False, wall_tang
             a = total.accel + P.body_force
             R.accel[i] = a
             g = total.concentration_gradient / P.rho0
-            if wp.static(ramps):
+            if wp.static(ramps.any):
                 g = ramped_gradient(H, g, i)
             R.concentration_gradient[i] = g
             wp.atomic_max(accel_max, chunk, wp.length(a))

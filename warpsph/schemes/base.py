@@ -122,10 +122,13 @@ class Scheme:
         """The Morris pass's shifting pair term (``rates_morris.lind_term``'s signature; None: Lind's)."""
         return None
 
+    def ramp_options(self) -> dict:
+        """The shift's ramps, as the Morris passes take them (the half-list finishing pass too)."""
+        return {"port_ramp": self.port_ramp, "wall_tangential": self.wall_tangential}
+
     def shift_options(self, config) -> dict:
         """The shift's arguments of the Morris passes (``rates_morris.record``, ``rates_morris_pairs.record``)."""
-        return {"shift_term": self.shift_term(config), "port_ramp": self.port_ramp,
-                "wall_tangential": self.wall_tangential}
+        return {"shift_term": self.shift_term(config), **self.ramp_options()}
 
     @property
     def shift_ramps(self) -> bool:
@@ -176,7 +179,7 @@ class Scheme:
         fuse_walls = self.wall_velocity == "extrapolated" and not boundaries
         walls = [] if fuse_walls else self.wall_passes(ctx)
         pairs = rates_morris_pairs.record(ctx, fuse_walls, **self.shift_options(ctx.config))
-        ramps = {"port_ramp": self.port_ramp, "wall_tangential": self.wall_tangential}
+        ramps = self.ramp_options()
         return StepPlan(
             before_dt=(*walls, *boundaries, pairs, rates_morris_pairs.record_finish(ctx, ctx.accel_max[0], **ramps)),
             after_dt=(integrate.record_predictor(ctx), *walls, *boundaries, pairs,
