@@ -36,6 +36,8 @@ def main(argv=None) -> int:
     p.add_argument("--coarse-across", type=int, default=10, help="resolution for the high gradients")
     p.add_argument("--fine-limit", type=float, default=0.01)
     p.add_argument("--skip-channels", action="store_true")
+    p.add_argument("--scheme", default="default", help="the scheme of the parallel-plate runs")
+    p.add_argument("--threads", type=int, default=None, help="CPU threads per run (default: all)")
     p.add_argument("--no-record", action="store_true",
                    help="print only: nothing appended, the JSON in a temporary folder")
     p.add_argument("--report-only", action="store_true",
@@ -64,14 +66,16 @@ def main(argv=None) -> int:
     for label, gradients, across in (("paper resolution", fine, args.across), ("coarse", coarse, args.coarse_across)):
         if not gradients:
             continue
-        path = out / f"parallel_plate_{across}.json"
+        path = out / (f"parallel_plate_{across}.json" if args.scheme == "default"
+                      else f"parallel_plate_{across}_{args.scheme}.json")
         try:
             if args.report_only:
                 r = json.loads(path.read_text())
                 if not r.get("complete"):
                     r.setdefault("error", "the run was stopped before the remaining gradients")
             else:
-                r = validate_parallel_plate(gradients, n_across=across, json_path=path)
+                r = validate_parallel_plate(gradients, n_across=across, json_path=path, scheme=args.scheme,
+                                            threads=args.threads)
         except Exception as exc:  # keep what ran: the JSON holds the finished runs and the error
             r = json.loads(path.read_text())
             r.setdefault("error", f"{type(exc).__name__}: {exc}")
@@ -83,8 +87,9 @@ def main(argv=None) -> int:
         missing = [f"{g:g}" for g in gradients if f"{g:g}" not in done]
         if missing:
             table += f"\nnot run (stopped earlier): dh/dx = {', '.join(missing)}"
-        sections.append(f"Parallel plates, 5 mm x 1 mm, {across} across ({label}), body force g dh/dx, "
-                        f"no prescribed flow rate:\n\n```\n{table}\n```")
+        sections.append(f"Parallel plates, 5 mm x 1 mm, {across} across ({label}), scheme {args.scheme}, "
+                        f"body force g dh/dx, no prescribed flow rate; start-up: the mean velocity at x = L/2 "
+                        f"against the start-up series' at t = 0.1 s:\n\n```\n{table}\n```")
     if not args.no_record:
         append_results("Open boundaries: Couette/Poiseuille with entry/exit layers, parallel-plate cubic law",
                        "\n\n".join(sections))

@@ -178,19 +178,39 @@ def test_count_conservation_steady_flow():
 def test_open_poiseuille_cubic_law_coarse(tmp_path):
     """Gradient-driven parallel plates (body force, layers take the fluid's velocity: no flow
     rate prescribed), 10 across, 2 mm long, to steady state: within 2.5% of eq. 16 and the
-    mass fluxes in and out within 1% (measured: 1.3% and 0.06%)."""
+    mass fluxes in and out within 1% (measured: 1.7% and 0.04%); at t = 0.1 s within 3% of the
+    start-up series (measured 2.5%: at 10 across the SPH runs ~2% slow throughout)."""
     path = tmp_path / "pp.json"
     result = validate_parallel_plate([0.001], json_path=path, log=None, n_across=N, length=2.0e-3, threads=2)
     run = result["runs"][0]
     assert run["steady_time_s"] is not None and run["steady_time_s"] < 1.5
     assert run["rel_error"] < 0.025
     assert run["mass_balance_rel"] < 0.01
+    assert run["startup"]["time"] == pytest.approx(0.1, abs=1e-12)
+    assert run["startup"]["rel_error"] < 0.03
     data = json.loads(path.read_text())
     assert data["case"] == "parallel-plate"
     keys = {"gradient", "re", "mean_velocity_sph", "mean_velocity_cubic_law", "rel_error", "mass_flux_in",
             "mass_flux_out", "steady_time_s", "steps", "wall_time_s"}
     assert keys <= set(data["runs"][0])
     assert data["runs"][0]["re"] == pytest.approx(exact.reynolds_number(run["mean_velocity_cubic_law"], GAP, 1e-6))
+
+
+def test_startup_check_is_the_series_mean():
+    """The start-up mean over the probe's n points converges, as n grows, to the gap average of
+    Morris et al.'s series, F e^2/(12 nu) [1 - sum_odd k 96/(pi^4 k^4) exp(-k^2 pi^2 nu t/e^2)]."""
+    from warpsph.analysis.open_validation import startup_check
+
+    force, nu, t = 9.81e-3, 1.0e-6, 0.1
+    k = 2.0 * np.arange(400) + 1.0
+    mean = force * GAP**2 / (12 * nu) * (1 - np.sum(96 / (np.pi**4 * k**4) * np.exp(-k**2 * np.pi**2 * nu * t / GAP**2)))
+    fine = startup_check(mean, t, force, nu, GAP, 4000)
+    assert fine["mean_velocity_series"] == pytest.approx(mean, rel=1e-6) and fine["rel_error"] < 1e-6
+    coarse = startup_check(1.01 * mean, t, force, nu, GAP, 10)
+    assert coarse["rel_error"] == pytest.approx(abs(1.01 * mean / coarse["mean_velocity_series"] - 1), rel=1e-12)
+    # the same 10 points as the SPH's mean, not the gap average: the midpoint rule adds ~1/(2 n^2)
+    # on the parabola, 0.5%, which the comparison must not count as error
+    assert coarse["mean_velocity_series"] / mean - 1 == pytest.approx(1 / (2 * 10**2), rel=0.2)
 
 
 def test_cli_estimate_only(capsys):

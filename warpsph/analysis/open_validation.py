@@ -38,6 +38,9 @@ PAPER_GRADIENTS = (0.0005, 0.001, 0.005, 0.01, 0.05, 0.1, 0.5)
 MEAN_VELOCITY_TARGET = 0.02
 MASS_BALANCE_TARGET = 0.01
 REYNOLDS_LIMIT = 10.0
+#: the paper's start-up check: 10,000 steps of 1e-5 s
+STARTUP_TIME = 0.1
+STARTUP_TARGET = 0.01
 
 
 class SteadyStateDetector:
@@ -112,6 +115,15 @@ def mean_velocity(sim, x: float, gap: float, n: int) -> float:
     return float(np.mean(u))
 
 
+def startup_check(u_mean: float, t: float, body_force: float, nu: float, gap: float, n: int) -> dict:
+    """``u_mean`` (the mean over :func:`mean_velocity`'s n points) against the start-up series'
+    mean over the same points at time t."""
+    y = (np.arange(n) + 0.5) * gap / n
+    series = float(np.mean(exact.poiseuille_velocity(y, t, body_force, nu, gap)))
+    return {"time": t, "mean_velocity_sph": u_mean, "mean_velocity_series": series,
+            "rel_error": abs(u_mean - series) / series}
+
+
 def _counts(sim) -> dict:
     c = sim.boundaries.counts()
     c["time"] = sim.time
@@ -139,8 +151,13 @@ def validate_open_channel(case_name: str, n_across: int = 40, **kwargs) -> dict:
 def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e-3, aperture: float = 1.0e-3,
                        driving: str = "body-force", rel_tol: float = 1.0e-3, window: float | None = None,
                        max_time: float | None = None, precision: str = "fp32", device: str = "cpu",
-                       threads: int | None = None, log=print, estimate_only: bool = False, **case_kwargs) -> dict:
-    """One gradient: run to steady state, then compare with eq. 16. Returns the run's dict."""
+                       threads: int | None = None, log=print, estimate_only: bool = False,
+                       startup_time: float | None = STARTUP_TIME, **case_kwargs) -> dict:
+    """One gradient: run to steady state, then compare with eq. 16. Returns the run's dict.
+
+    On the way, at ``startup_time`` (None: not), the mean velocity against the start-up series'
+    mean over the same points: with a body force and equal port pressures the flow stays
+    unidirectional, so Morris et al.'s series is exact at any Reynolds number (``run["startup"]``)."""
     start = time.perf_counter()
     case = parallel_plate(gradient, n_across=n_across, aperture=aperture, length=length, driving=driving,
                           precision=precision, **case_kwargs)
@@ -181,10 +198,15 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
         probe_x = case.probe_x
         fluxes = []
         t_next = sim.time
+        check_startup = startup_time is not None and driving == "body-force" and sim.time < startup_time <= max_time
         while True:
             t_next = min(t_next + interval, max_time)
+            if check_startup and sim.time < startup_time < t_next:
+                t_next = startup_time  # the check's own sample
             sim.advance_to(t_next)
             u_mean = mean_velocity(sim, probe_x, aperture, n_across)
+            if check_startup and t_next == startup_time:
+                run["startup"] = startup_check(u_mean, sim.time, force, nu, aperture, n_across)
             f = port_mass_fluxes(sim)
             fluxes.append((sim.time, f["inlet"], f["outlet"]))
             counts = _counts(sim)
@@ -247,6 +269,8 @@ def parallel_plate_passed(result) -> bool:
             ok = False
         if r.get("mass_balance_rel", 0.0) > MASS_BALANCE_TARGET:
             ok = False
+        if r.get("startup") and r["startup"]["rel_error"] > STARTUP_TARGET:
+            ok = False
     return ok
 
 
@@ -270,16 +294,18 @@ def format_parallel_plate(result) -> str:
     if result["runs"] and all(r.get("rel_error") is None and r.get("estimate") for r in result["runs"]):
         return format_estimates(result["runs"])
     lines = [f"parallel-plate (targets: |v - v_cubic| <= {MEAN_VELOCITY_TARGET:.0%} where Re <= {REYNOLDS_LIMIT:g}, "
-             f"mass in vs out <= {MASS_BALANCE_TARGET:.0%})",
-             f"{'dh/dx':>8} {'Re':>8} {'v_sph':>11} {'v_cubic':>11} {'error':>8} {'flux in':>11} {'flux out':>11} "
-             f"{'balance':>8} {'t_steady':>9} {'steps':>7} {'wall s':>7} {'particles':>9}"]
+             f"mass in vs out <= {MASS_BALANCE_TARGET:.0%}, start-up series at t = {STARTUP_TIME:g} s <= "
+             f"{STARTUP_TARGET:.0%})",
+             f"{'dh/dx':>8} {'Re':>8} {'start-up':>9} {'v_sph':>11} {'v_cubic':>11} {'error':>8} {'flux in':>11} "
+             f"{'flux out':>11} {'balance':>8} {'t_steady':>9} {'steps':>7} {'wall s':>7} {'particles':>9}"]
     for r in result["runs"]:
         if r.get("rel_error") is None:
             lines.append(f"{r['gradient']:>8g} {r['re']:>8.3g}  (no result)")
             continue
         ts = r["steady_time_s"]
         counts = [c["active"] for c in r["particle_counts"]]
-        lines.append(f"{r['gradient']:>8g} {r['re']:>8.3g} {r['mean_velocity_sph']:>11.5g} "
+        startup = format(r["startup"]["rel_error"], ".3%") if r.get("startup") else "-"
+        lines.append(f"{r['gradient']:>8g} {r['re']:>8.3g} {startup:>9} {r['mean_velocity_sph']:>11.5g} "
                      f"{r['mean_velocity_cubic_law']:>11.5g} {r['rel_error']:>8.3%} {r['mass_flux_in']:>11.5g} "
                      f"{r['mass_flux_out']:>11.5g} {r['mass_balance_rel']:>8.3%} "
                      f"{(format(ts, '.3g') if ts is not None else 'no'):>9} {r['steps']:>7} {r['wall_time_s']:>7.1f} "
