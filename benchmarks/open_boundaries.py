@@ -38,6 +38,9 @@ def main(argv=None) -> int:
     p.add_argument("--skip-channels", action="store_true")
     p.add_argument("--scheme", default="default", help="the scheme of the parallel-plate runs")
     p.add_argument("--threads", type=int, default=None, help="CPU threads per run (default: all)")
+    p.add_argument("--end-time", type=float, default=None,
+                   help="the longest simulated time of a parallel-plate run [s] (default 3x its estimated "
+                        "steady time); a run stopped by it reports steady: no")
     p.add_argument("--no-record", action="store_true",
                    help="print only: nothing appended, the JSON in a temporary folder")
     p.add_argument("--report-only", action="store_true",
@@ -75,7 +78,7 @@ def main(argv=None) -> int:
                     r.setdefault("error", "the run was stopped before the remaining gradients")
             else:
                 r = validate_parallel_plate(gradients, n_across=across, json_path=path, scheme=args.scheme,
-                                            threads=args.threads)
+                                            threads=args.threads, max_time=args.end_time)
         except Exception as exc:  # keep what ran: the JSON holds the finished runs and the error
             r = json.loads(path.read_text())
             r.setdefault("error", f"{type(exc).__name__}: {exc}")
