@@ -3,10 +3,13 @@ docs/rough_fractures.md reads from them (the SPH aperture below the Reynolds equ
 
 import json
 
+import numpy as np
+
 import pytest
 from pathlib import Path
 
-from warpsph.analysis.rough_fracture_study import convergence, forchheimer, markdown_tables
+from warpsph.analysis.rough_fracture_fits import convergence, forchheimer, measured_onset
+from warpsph.analysis.rough_fracture_study import markdown_tables
 
 TABLES = Path(__file__).resolve().parents[1] / "benchmarks" / "studies" / "rough_fracture" / "rough_fracture.json"
 
@@ -30,6 +33,32 @@ def test_fits_and_pairs_from_rows():
     rows.append(dict(rows[0], n_across=15, e_h_sph=1.881e-4))
     pair, = convergence(rows)
     assert (pair["coarse"], pair["fine"]) == (10, 15) and abs(pair["e_h_change"] + 0.01) < 1e-12
+
+
+def test_the_measured_onset_interpolates_the_points_without_a_law():
+    """On an exact Forchheimer law R = A + B q the share 1 - R_0 / R crosses 0.1 near A / (9 B)
+    (R_0 at Re 0.01, so the share there is ~1e-4 short of 0); between two points the answer is the
+    straight line through their shares; a law whose share stays below 0.1 has no onset."""
+    A, B, nu = 1.0, 0.01, 1.0          # onset of the law: q* = A / (9 B) = 11.1
+    re = np.array([0.01, 1.0, 5.0, 10.0, 11.0, 11.2, 20.0])
+    onset = measured_onset(re, A + B * re * nu)
+    assert onset == pytest.approx(A / (9 * B), rel=2e-3)
+    shares = 1 - (A + B * 0.01) / (A + B * np.array([11.0, 11.2]))
+    assert onset == pytest.approx(11.0 + 0.2 * (0.1 - shares[0]) / (shares[1] - shares[0]), rel=1e-12)
+    assert measured_onset(re[::-1], (A + B * re * nu)[::-1]) == onset  # the order of the rows does not matter
+    assert measured_onset(re[:4], A + B * re[:4] * nu) is None
+
+
+def test_the_fit_rows_carry_the_measured_onset():
+    base = {"seed": 1, "relative_std": 0.3, "mean_aperture": 2e-4, "body_force": 1.0, "error": None, "particles": 1}
+    rows = [dict(base, n_across=10, reynolds_target=re, q_sph=re * 1e-6, re_sph=re,
+                 minus_grad_p=1e9 * re * 1e-6 * (1 + re / 9.0)) for re in (0.1, 0.5, 2.0)]
+    fit, = forchheimer(rows)
+    assert fit["measured_reference_re"] == pytest.approx(0.1)
+    assert 0.5 < fit["re_nonlinear_10pct_measured"] < 2.0
+    line, = [x for x in markdown_tables({"rows": [], "forchheimer": [fit], "convergence": []}).splitlines()
+             if x.startswith("| 0.3 | 1 | 10 | 3 |")]
+    assert line.endswith(f"| {fit['re_nonlinear_10pct_measured']:.3g} |")
 
 
 def test_the_plan_has_the_large_run_at_the_committed_point():

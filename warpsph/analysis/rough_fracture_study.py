@@ -40,10 +40,9 @@ from ..errors import CapacityError, InstabilityError
 from ..io.files import atomic_path, write_json_atomic
 from ..simulation import Simulation
 from .flow3d import flow_rate, neighbour_counts, run_to_steady
+from .rough_fracture_fits import convergence, forchheimer
 from .rough_fracture_states import DEFAULT_ACROSS, fracture_key, load_state, save_state, state_path
 
-#: the non-linear share -grad p of B q^2 / (A q + B q^2) whose Re the study reports
-NONLINEAR_SHARE = 0.1
 DEFAULTS = {"hurst": 0.8, "mean_aperture": 2.0e-4, "length": 0.8e-3, "n_across": DEFAULT_ACROSS,
             "rel_tol": 1.0e-3, "max_windows": 20.0, "surface_cells": 128}
 #: the sound speed of a continued point takes V = this times the fastest fluid speed of the
@@ -172,52 +171,6 @@ def study_point(point: dict, start: dict | None = None, threads: int | None = No
         sim.close()
 
 
-def forchheimer(rows: list[dict]) -> list[dict]:
-    """Per fracture (sigma, seed, resolution) with >= 2 points: -grad p = A q + B q^2 fitted by
-    least squares on -grad p / q = A + B q (each point weighted alike); e_h of A, (12 mu / A)^(1/3);
-    the Re (= q / nu) at which B q^2 is NONLINEAR_SHARE of -grad p, q* = A s / (B (1 - s))."""
-    groups: dict = {}
-    for r in rows:
-        if not r.get("error") and r.get("q_sph", 0) > 0:
-            groups.setdefault(fracture_key(r), []).append(r)
-    fits = []
-    for key, rs in sorted(groups.items()):
-        if len(rs) < 2:
-            continue
-        q = np.array([r["q_sph"] for r in rs])
-        g = np.array([r["minus_grad_p"] for r in rs])
-        B, A = np.polyfit(q, g / q, 1)
-        nu = rs[0]["q_sph"] / rs[0]["re_sph"]
-        mu = rs[0]["minus_grad_p"] / rs[0]["body_force"] * nu           # rho nu
-        s = NONLINEAR_SHARE
-        re_star = A * s / (B * (1.0 - s)) / nu if B > 0 else float("inf")
-        re_max = float((q / nu).max())
-        e_linear = float((12.0 * mu / A) ** (1.0 / 3.0))
-        fits.append({"relative_std": key[0], "seed": key[1], "n_across": key[2], "points": len(rs),
-                     "A": float(A), "B": float(B), "e_h_linear": e_linear,
-                     "e_h_linear_over_mean": e_linear / rs[0]["mean_aperture"],
-                     "re_nonlinear_10pct": float(re_star), "re_range": [float((q / nu).min()), re_max],
-                     "extrapolated": bool(not re_star <= re_max),
-                     "nonlinear_share_at_max_re": float(B * q.max() / (A + B * q.max()))})
-    return fits
-
-
-def convergence(rows: list[dict]) -> list[dict]:
-    """The same fracture and Re at two resolutions: e_h(finer) / e_h(coarser) - 1."""
-    out = []
-    by = {}
-    for r in rows:
-        if not r.get("error"):
-            by.setdefault((r["relative_std"], r["seed"], r["reynolds_target"]), []).append(r)
-    for key, rs in sorted(by.items()):
-        rs = sorted(rs, key=lambda r: r["n_across"])
-        for a, b in zip(rs, rs[1:]):
-            out.append({"relative_std": key[0], "seed": key[1], "reynolds_target": key[2], "coarse": a["n_across"],
-                        "fine": b["n_across"], "particles_fine": b["particles"],
-                        "e_h_change": b["e_h_sph"] / a["e_h_sph"] - 1.0})
-    return out
-
-
 def write_tables(rows: list[dict], out_dir: Path, stem: str = "rough_fracture") -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
     result = {"rows": rows, "forchheimer": forchheimer(rows), "convergence": convergence(rows)}
@@ -244,12 +197,14 @@ def markdown_tables(result: dict) -> str:
                      f"{r['reynolds_target']:g} | {r['re_sph']:.3g} | {r['e_h_sph_over_mean']:.4f} | "
                      f"{r['e_h_reynolds_over_mean']:.4f} | {r['e_h_zb_over_mean']:.4f} | {r['q_over_q_reynolds']:.4f} | "
                      f"{r['steady']} | {r['steps']} | {r['wall_s']:.0f} |")
-    lines += ["", "| sigma/<e> | seed | across | points | Re range | e_h/<e> of A | Re at 10 % non-linear | "
-              "extrapolated |", "|" + "---|" * 8]
+    lines += ["", "| sigma/<e> | seed | across | points | Re range | e_h/<e> of A | Re at 10 % non-linear, fit | "
+              "extrapolated | Re at 10 %, measured |", "|" + "---|" * 9]
     for f in result["forchheimer"]:
+        measured = f.get("re_nonlinear_10pct_measured")
+        measured = f"{measured:.3g}" if measured is not None else f"> {f['re_range'][1]:.3g}"
         lines.append(f"| {f['relative_std']:g} | {f['seed']} | {f['n_across']} | {f['points']} | "
                      f"{f['re_range'][0]:.3g}-{f['re_range'][1]:.3g} | {f['e_h_linear_over_mean']:.4f} | "
-                     f"{f['re_nonlinear_10pct']:.3g} | {f['extrapolated']} |")
+                     f"{f['re_nonlinear_10pct']:.3g} | {f['extrapolated']} | {measured} |")
     lines += ["", "| sigma/<e> | seed | Re target | across | particles (fine) | e_h change |", "|" + "---|" * 6]
     for c in result["convergence"]:
         lines.append(f"| {c['relative_std']:g} | {c['seed']} | {c['reynolds_target']:g} | {c['coarse']} -> "
@@ -340,14 +295,16 @@ def main(argv=None) -> int:
     p.add_argument("--max-windows", type=float, default=DEFAULTS["max_windows"],
                    help="a point stops unsteady after this many windows <e>^2 / (pi^2 nu)")
     p.add_argument("--resume", action="store_true", help="keep the steady rows already in OUT and run the rest")
-    p.add_argument("--render", metavar="JSON", help="print the tables of a study's JSON as Markdown and stop")
+    p.add_argument("--render", metavar="JSON", help="print the tables of a study's rows (JSON) as Markdown and stop")
     p.add_argument("--quick", action="store_true", help="a small smoke run (0.4 mm patch, <e> = 0.1 mm, Re 0.1 and 1 "
                                                        "at 6 across, Re 0.1 at 8)")
     args = p.parse_args(argv)
     if args.render:
         import json
 
-        print(markdown_tables(json.loads(Path(args.render).read_text())))
+        rows = json.loads(Path(args.render).read_text())["rows"]
+        # the fits from the rows, so that a JSON written before a column was added renders it
+        print(markdown_tables({"rows": rows, "forchheimer": forchheimer(rows), "convergence": convergence(rows)}))
         return 0
     extra = {"length": args.length, "rel_tol": args.rel_tol, "max_windows": args.max_windows}
     if args.kernel:
