@@ -54,7 +54,7 @@ def test_the_fit_rows_carry_the_measured_onset():
     rows = [dict(base, n_across=10, reynolds_target=re, q_sph=re * 1e-6, re_sph=re,
                  minus_grad_p=1e9 * re * 1e-6 * (1 + re / 9.0)) for re in (0.1, 0.5, 2.0)]
     fit, = forchheimer(rows)
-    assert fit["measured_reference_re"] == pytest.approx(0.1)
+    assert fit["re_range"][0] == pytest.approx(0.1)  # the measured onset's reference point
     assert 0.5 < fit["re_nonlinear_10pct_measured"] < 2.0
     line, = [x for x in markdown_tables({"rows": [], "forchheimer": [fit], "convergence": []}).splitlines()
              if x.startswith("| 0.3 | 1 | 10 | 3 |")]

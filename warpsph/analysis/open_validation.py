@@ -108,18 +108,21 @@ def estimated_steady_time(aperture: float, nu: float, window: float, rel_tol: fl
     return max(window, tau * math.log(max(amp / rel_tol, 1.0)))
 
 
+def probe_points(gap: float, n: int) -> np.ndarray:
+    """The n points (k + 1/2) gap / n across the aperture where the mean velocity is taken."""
+    return (np.arange(n) + 0.5) * gap / n
+
+
 def mean_velocity(sim, x: float, gap: float, n: int) -> float:
-    """Mean of u_x over n points (k + 1/2) gap / n across the aperture at x [m/s]."""
-    y = (np.arange(n) + 0.5) * gap / n
-    _, u = sim.profile(x, y)
+    """Mean of u_x over the :func:`probe_points` across the aperture at x [m/s]."""
+    _, u = sim.profile(x, probe_points(gap, n))
     return float(np.mean(u))
 
 
 def startup_check(u_mean: float, t: float, body_force: float, nu: float, gap: float, n: int) -> dict:
-    """``u_mean`` (the mean over :func:`mean_velocity`'s n points) against the start-up series'
-    mean over the same points at time t."""
-    y = (np.arange(n) + 0.5) * gap / n
-    series = float(np.mean(exact.poiseuille_velocity(y, t, body_force, nu, gap)))
+    """``u_mean`` (the mean over the n :func:`probe_points`) against the start-up series' mean
+    over the same points at time t."""
+    series = float(np.mean(exact.poiseuille_velocity(probe_points(gap, n), t, body_force, nu, gap)))
     return {"time": t, "mean_velocity_sph": u_mean, "mean_velocity_series": series,
             "rel_error": abs(u_mean - series) / series}
 

@@ -8,7 +8,7 @@ Re ~1 and slower beyond, so the fit's onset moves with the range fitted (sigma 0
 to Re 4.6, 6.2 to Re 22). The measured one interpolates between the points themselves: the
 share 1 - R_0 / R of the resistance R = -grad p / q above its value R_0 at the fracture's
 lowest Re, linearly in Re between the two points where it crosses s. It assumes no law, only
-that the lowest point is in the Darcy regime (its Re is reported beside it).
+that the lowest point is in the Darcy regime (its Re is the first of the fit's Re range).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ def forchheimer(rows: list[dict]) -> list[dict]:
     """Per fracture (sigma, seed, resolution) with >= 2 points: -grad p = A q + B q^2 fitted by
     least squares on -grad p / q = A + B q (each point weighted alike); e_h of A, (12 mu / A)^(1/3);
     the Re (= q / nu) at which B q^2 is NONLINEAR_SHARE of -grad p, q* = A s / (B (1 - s)); and
-    the measured onset (:func:`measured_onset`) with the Re of its reference point."""
+    the measured onset (:func:`measured_onset`), whose reference point is the first of ``re_range``."""
     groups: dict = {}
     for r in rows:
         if not r.get("error") and r.get("q_sph", 0) > 0:
@@ -54,16 +54,16 @@ def forchheimer(rows: list[dict]) -> list[dict]:
         mu = rs[0]["minus_grad_p"] / rs[0]["body_force"] * nu           # rho nu
         s = NONLINEAR_SHARE
         re_star = A * s / (B * (1.0 - s)) / nu if B > 0 else float("inf")
-        re_max = float((q / nu).max())
+        re = q / nu
+        re_max = float(re.max())
         e_linear = float((12.0 * mu / A) ** (1.0 / 3.0))
         fits.append({"relative_std": key[0], "seed": key[1], "n_across": key[2], "points": len(rs),
                      "A": float(A), "B": float(B), "e_h_linear": e_linear,
                      "e_h_linear_over_mean": e_linear / rs[0]["mean_aperture"],
-                     "re_nonlinear_10pct": float(re_star), "re_range": [float((q / nu).min()), re_max],
+                     "re_nonlinear_10pct": float(re_star), "re_range": [float(re.min()), re_max],
                      "extrapolated": bool(not re_star <= re_max),
                      "nonlinear_share_at_max_re": float(B * q.max() / (A + B * q.max())),
-                     "re_nonlinear_10pct_measured": measured_onset(q / nu, g / q, s),
-                     "measured_reference_re": float((q / nu).min())})
+                     "re_nonlinear_10pct_measured": measured_onset(re, g / q, s)})
     return fits
 
 

@@ -171,9 +171,14 @@ def study_point(point: dict, start: dict | None = None, threads: int | None = No
         sim.close()
 
 
+def tables(rows: list[dict]) -> dict:
+    """The study's result: its rows with the fits and resolution pairs computed from them."""
+    return {"rows": rows, "forchheimer": forchheimer(rows), "convergence": convergence(rows)}
+
+
 def write_tables(rows: list[dict], out_dir: Path, stem: str = "rough_fracture") -> dict:
     out_dir.mkdir(parents=True, exist_ok=True)
-    result = {"rows": rows, "forchheimer": forchheimer(rows), "convergence": convergence(rows)}
+    result = tables(rows)
     write_json_atomic(out_dir / f"{stem}.json", result)
     if rows:
         keys = list(dict.fromkeys(k for r in rows for k in r))
@@ -304,7 +309,7 @@ def main(argv=None) -> int:
 
         rows = json.loads(Path(args.render).read_text())["rows"]
         # the fits from the rows, so that a JSON written before a column was added renders it
-        print(markdown_tables({"rows": rows, "forchheimer": forchheimer(rows), "convergence": convergence(rows)}))
+        print(markdown_tables(tables(rows)))
         return 0
     extra = {"length": args.length, "rel_tol": args.rel_tol, "max_windows": args.max_windows}
     if args.kernel:
