@@ -8,6 +8,8 @@ benchmarks/results.md, the JSON of every run to benchmarks/validation/.
 
     python benchmarks/open_boundaries.py                 # everything (~1 h on 2 cores)
     python benchmarks/open_boundaries.py --skip-channels --gradients 0.001 0.01
+    python benchmarks/open_boundaries.py --skip-channels --gradients 0.5 --fine-limit 0.5 \
+        --scheme delta_plus --threads 1 --checkpoint-dir runs/pp05   # hours: rerun to continue
 """
 
 from __future__ import annotations
@@ -41,6 +43,9 @@ def main(argv=None) -> int:
     p.add_argument("--end-time", type=float, default=None,
                    help="the longest simulated time of a parallel-plate run [s] (default 3x its estimated "
                         "steady time); a run stopped by it reports steady: no")
+    p.add_argument("--checkpoint-dir", default=None,
+                   help="each parallel-plate run checkpoints there every 10 min and continues from its file "
+                        "when rerun with the same arguments (a steady state of hours across several sittings)")
     p.add_argument("--no-record", action="store_true",
                    help="print only: nothing appended, the JSON in a temporary folder")
     p.add_argument("--report-only", action="store_true",
@@ -78,7 +83,8 @@ def main(argv=None) -> int:
                     r.setdefault("error", "the run was stopped before the remaining gradients")
             else:
                 r = validate_parallel_plate(gradients, n_across=across, json_path=path, scheme=args.scheme,
-                                            threads=args.threads, max_time=args.end_time)
+                                            threads=args.threads, max_time=args.end_time,
+                                            checkpoint_dir=args.checkpoint_dir)
         except Exception as exc:  # keep what ran: the JSON holds the finished runs and the error
             r = json.loads(path.read_text())
             r.setdefault("error", f"{type(exc).__name__}: {exc}")

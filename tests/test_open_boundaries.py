@@ -533,3 +533,24 @@ def test_the_density_guard_names_the_ramp_for_an_inflow_switched_on_at_once():
             assert ("inflow_ramp_time" in _impulsive_start(sim)) is named
         finally:
             sim.close()
+
+
+def test_parallel_plate_continues_from_its_checkpoint(tmp_path):
+    """A run stopped part-way and continued from its checkpoint gives the same history, bit for
+    bit, as one run straight through; a checkpoint of another gradient is refused by name."""
+    from warpsph.analysis.open_validation import run_parallel_plate
+
+    common = dict(n_across=N, length=2.0e-3, threads=1, log=None, startup_time=0.01)
+    straight = run_parallel_plate(0.001, max_time=0.03, **common)
+    ckpt = tmp_path / "pp.npz"
+    interval = GAP**2 / (math.pi**2 * 1.0e-6) / 20  # the monitor's sampling: a twentieth of the window
+    first = run_parallel_plate(0.001, max_time=0.01 + interval, checkpoint=ckpt, checkpoint_interval=0.0, **common)
+    assert ckpt.exists() and first["steps"] < straight["steps"]
+    continued = run_parallel_plate(0.001, max_time=0.03, checkpoint=ckpt, **common)
+    assert continued["resumed_at"][0]["steps"] == first["steps"]
+    assert continued["steps"] == straight["steps"]
+    assert [tuple(s) for s in continued["mean_velocity_history"]] == straight["mean_velocity_history"]
+    assert continued["startup"] == straight["startup"]
+    assert continued["mass_flux_in"] == straight["mass_flux_in"]
+    with pytest.raises(ParameterError, match="another run .*gradient"):
+        run_parallel_plate(0.002, max_time=0.03, checkpoint=ckpt, **common)

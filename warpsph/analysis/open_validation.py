@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
 from .. import exact
 from ..cases.open_channel import parallel_plate
 from ..errors import ParameterError
+from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..runner.flow_monitor import port_mass_fluxes  # noqa: F401  (this module's name for it)
 
 from ..runner.estimate import calibrate
@@ -155,12 +157,17 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
                        driving: str = "body-force", rel_tol: float = 1.0e-3, window: float | None = None,
                        max_time: float | None = None, precision: str = "fp32", device: str = "cpu",
                        threads: int | None = None, log=print, estimate_only: bool = False,
-                       startup_time: float | None = STARTUP_TIME, **case_kwargs) -> dict:
+                       startup_time: float | None = STARTUP_TIME, checkpoint=None,
+                       checkpoint_interval: float = 600.0, **case_kwargs) -> dict:
     """One gradient: run to steady state, then compare with eq. 16. Returns the run's dict.
 
     On the way, at ``startup_time`` (None: not), the mean velocity against the start-up series'
     mean over the same points: with a body force and equal port pressures the flow stays
-    unidirectional, so Morris et al.'s series is exact at any Reynolds number (``run["startup"]``)."""
+    unidirectional, so Morris et al.'s series is exact at any Reynolds number (``run["startup"]``).
+
+    ``checkpoint`` (a path): every ``checkpoint_interval`` wall seconds the state and the
+    monitor's history go there, and a run that finds the file continues from it, bit for bit,
+    so a steady state that takes hours can be reached across several sittings."""
     start = time.perf_counter()
     case = parallel_plate(gradient, n_across=n_across, aperture=aperture, length=length, driving=driving,
                           precision=precision, **case_kwargs)
@@ -200,6 +207,10 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
         interval = window / 20.0
         probe_x = case.probe_x
         fluxes = []
+        identity = {k: run[k] for k in _IDENTITY} | {"case": {k: v for k, v in case_kwargs.items()
+                                                              if isinstance(v, (int, float, str))}}
+        earlier_wall = _resume(checkpoint, sim, run, detector, fluxes, identity, log)
+        last_save = time.perf_counter()
         t_next = sim.time
         check_startup = startup_time is not None and driving == "body-force" and sim.time < startup_time <= max_time
         while True:
@@ -217,6 +228,10 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
             run["mean_velocity_history"].append((sim.time, u_mean))
             if detector.update(sim.time, u_mean) or sim.time >= max_time * (1 - 1e-12):
                 break
+            if checkpoint is not None and time.perf_counter() - last_save >= checkpoint_interval:
+                _save_progress(checkpoint, sim, run, detector, fluxes, identity,
+                               earlier_wall + time.perf_counter() - start)
+                last_save = time.perf_counter()
         run["steady_time_s"] = detector.steady_time
         run["steady"] = detector.steady
         run["last_relative_change"] = detector.last_change if math.isfinite(detector.last_change) else None
@@ -232,8 +247,10 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
         run["mass_crossed"] = sim.boundaries.mass_crossed_by_port()
         run["created"], run["removed"] = sim.boundaries.created, sim.boundaries.removed
         run["steps"] = sim.steps
-        run["wall_time_s"] = time.perf_counter() - start
+        run["wall_time_s"] = earlier_wall + time.perf_counter() - start
         run["particle_steps_per_s"] = sim.n_particles * sim.steps / max(run["wall_time_s"], 1e-9)
+        if checkpoint is not None:
+            _save_progress(checkpoint, sim, run, detector, fluxes, identity, run["wall_time_s"])
         if log:
             log(f"  steady {'at ' + format(detector.steady_time, '.4g') + ' s' if detector.steady else ('NOT reached, mean velocity spread ' + format(spread, '.2%') + ' over the last window')}"
                 f" ({sim.steps} steps, {run['wall_time_s']:.1f} s): v_sph = {u_mean:.5g} m/s, cubic law "
@@ -244,8 +261,49 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
         sim.close()
 
 
-def validate_parallel_plate(gradients=(0.001, 0.01), json_path=None, log=print, **kwargs) -> dict:
-    """Every gradient in turn; the JSON is (re)written after each run and on error."""
+#: what must match for a checkpoint to continue this run
+_IDENTITY = ("gradient", "n_across", "length", "dx", "driving", "particles", "capacity", "sound_speed", "dt",
+             "window_s", "rel_tol")
+#: the run's fields a checkpoint carries besides the state
+_CARRIED = ("particle_counts", "mean_velocity_history", "startup", "resumed_at")
+
+
+def _save_progress(path, sim, run, detector, fluxes, identity, wall_time_s) -> None:
+    arrays, meta = sim.checkpoint_state()
+    meta["parallel_plate"] = {"identity": identity, "wall_time_s": wall_time_s, "fluxes": fluxes,
+                              "detector": {"times": detector.times, "values": detector.values,
+                                           "steady_time": detector.steady_time},
+                              "run": {k: run[k] for k in _CARRIED if k in run}}
+    save_checkpoint(path, arrays, meta)
+
+
+def _resume(path, sim, run, detector, fluxes, identity, log) -> float:
+    """Continue from ``path`` when it exists; returns the wall seconds already spent."""
+    if path is None or not Path(path).exists():
+        return 0.0
+    arrays, meta = load_checkpoint(path)
+    saved = meta.get("parallel_plate")
+    if saved is None:
+        raise ParameterError(f"{path}: not a parallel-plate checkpoint")
+    if saved["identity"] != identity:
+        diff = sorted(k for k in identity if saved["identity"].get(k) != identity[k])
+        raise ParameterError(f"{path}: a checkpoint of another run (differs in {', '.join(diff)}); "
+                             "remove it or give another --checkpoint-dir")
+    sim.restore_state(arrays, meta)
+    detector.times[:], detector.values[:] = saved["detector"]["times"], saved["detector"]["values"]
+    detector.steady_time = saved["detector"]["steady_time"]
+    fluxes[:] = [tuple(f) for f in saved["fluxes"]]
+    run.update(saved["run"])
+    run.setdefault("resumed_at", []).append({"time_s": sim.time, "steps": sim.steps})
+    if log:
+        log(f"  continuing from {path} at t = {sim.time:.4g} s, step {sim.steps}")
+    return float(saved["wall_time_s"])
+
+
+def validate_parallel_plate(gradients=(0.001, 0.01), json_path=None, log=print, checkpoint_dir=None,
+                            **kwargs) -> dict:
+    """Every gradient in turn; the JSON is (re)written after each run and on error.
+    ``checkpoint_dir``: each gradient checkpoints to (and continues from) a file there."""
     gradients = list(gradients)
     if not gradients:
         raise ParameterError("give at least one gradient")
@@ -256,7 +314,11 @@ def validate_parallel_plate(gradients=(0.001, 0.01), json_path=None, log=print, 
 
     with recorded(result, json_path) as save:
         for g in gradients:
-            result["runs"].append(run_parallel_plate(g, log=log, **kwargs))
+            checkpoint = None
+            if checkpoint_dir is not None:
+                checkpoint = Path(checkpoint_dir) / (f"parallel_plate_{kwargs.get('n_across', 40)}_"
+                                                     f"{kwargs.get('scheme', 'default')}_dhdx{g:g}.npz")
+            result["runs"].append(run_parallel_plate(g, log=log, checkpoint=checkpoint, **kwargs))
             save()
         result["complete"] = True
         save()
