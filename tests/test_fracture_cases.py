@@ -357,3 +357,28 @@ def test_the_geometry_is_checked_for_the_kernels_support(numerics, support_dx, l
     assert c.domain.support_dx == pytest.approx(support_dx) == c.params.support_radius / c.params.numerics.dx
     assert c.domain.n_layers == layers == c.params.numerics.wall_layers
     assert set(np.unique(c.domain.walls.layer)) == set(range(layers))
+
+
+def test_varying_aperture_sections_read_the_flow_rate_whatever_the_wall_phase():
+    """On the case's own particles at the paper's dx, with u_x = Q / e(x) (the same flow rate Q
+    through every x), a section's slab of one wavelength reads Q within 0.5 % at each of the
+    five sections, throats and crests alike (measured: 0.27 % at most, a = 0.05 mm); a 4-dx
+    slab reads the rounding of the particle columns to the local aperture, which alone spreads
+    the sections by more than the 1 % the study holds them to (measured 3.4 %), so a spread
+    there is a measuring error, not a leak."""
+    from warpsph.runner.flow_monitor import slab_flow_rate
+
+    a, q = 5.0e-5, 1.0e-6
+    c = fc.varying_aperture_case(a=a, dx=2.5e-5)
+    kind, x = c.particles.kind, c.particles.position
+    lower, upper = fc.varying_aperture_walls(a)
+    velocity = np.zeros_like(x)
+    fluid = kind == 0
+    velocity[fluid, 0] = q / (upper(x[fluid, 0]) - lower(x[fluid, 0]))
+    frame = {"kind": kind, "position": x, "velocity": velocity}
+    volume = c.particles.volume
+    wide = [slab_flow_rate(frame, volume, s, s["half_thickness"]) for s in c.info["sections"]]
+    assert all(s["half_thickness"] == pytest.approx(fc.VA_WAVELENGTH / 2) for s in c.info["sections"])
+    assert np.max(np.abs(np.array(wide) / q - 1)) < 5e-3
+    thin = [slab_flow_rate(frame, volume, s, 2 * c.params.numerics.dx) for s in c.info["sections"]]
+    assert np.ptp(thin) / np.mean(thin) > 0.01

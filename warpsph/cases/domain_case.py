@@ -246,7 +246,8 @@ def case_from_domain(
         "n_entry": int(np.count_nonzero(kinds == ENTRY)), "n_exit": int(np.count_nonzero(kinds == EXIT)),
         "ports": ports_info,
         "sections": [{"name": s[0], "p0": list(map(float, s[1])), "p1": list(map(float, s[2])),
-                      "normal": list(map(float, s[3])), "margin": float(s[4]) if len(s) > 4 else 0.0}
+                      "normal": list(map(float, s[3])), "margin": float(s[4]) if len(s) > 4 else 0.0,
+                      "half_thickness": float(s[5]) if len(s) > 5 and s[5] is not None else None}
                      for s in sections],
     }
     full_info.update(info or {})

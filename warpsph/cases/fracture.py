@@ -26,14 +26,17 @@ from .domain_case import case_from_domain, check_choices, check_size, from_geome
 #: the paper's varying-aperture fracture (eq. 17): mean aperture [m] and length [m]
 VA_APERTURE = 0.75e-3
 VA_LENGTH = 3.0e-3
+#: the walls' wavelength in eq. 17 (cos(2000 pi x)) [m]
+VA_WAVELENGTH = 1.0e-3
 
 
 def _dx_from(dx, n_across, width, across="aperture"):
     return positive("dx", dx) if dx is not None else spacing(width, n_across, across)
 
 
-def _channel_sections(x_positions, y_lower, y_upper, margin=0.0):
-    return [(f"x={x:.4g}", (x, float(y_lower(x))), (x, float(y_upper(x))), (1.0, 0.0), margin) for x in x_positions]
+def _channel_sections(x_positions, y_lower, y_upper, margin=0.0, half_thickness=None):
+    return [(f"x={x:.4g}", (x, float(y_lower(x))), (x, float(y_upper(x))), (1.0, 0.0), margin, half_thickness)
+            for x in x_positions]
 
 
 def parallel_plates_case(
@@ -157,7 +160,12 @@ def varying_aperture_case(
     return case_from_domain(dom, numerics, f"varying-aperture(a={a:g})", driving, inlet_velocity, gradient,
                             profile=profile, density=density, viscosity=viscosity,
                             inflow_ramp_time=inflow_ramp_time, length_scale=float(e.min()),
-                            sections=_channel_sections(xs, lower, upper, margin=2.0 * a + 2.0 * dx),
+                            # each section's slab spans one wavelength: Q is the same at every x,
+                            # so its mean over a period is Q, whatever the wall's phase at the
+                            # section, while a few-dx slab reads the rounding of the particle
+                            # columns to the local aperture (tests/test_fracture_cases.py)
+                            sections=_channel_sections(xs, lower, upper, margin=2.0 * a + 2.0 * dx,
+                                                       half_thickness=VA_WAVELENGTH / 2),
                             info={"a": a, "length": length, "mechanical_aperture": float(e.mean()),
                                   "min_aperture": float(e.min()), "max_aperture": float(e.max()),
                                   # the local cubic law's effective aperture (1 / mean(1/e^3))^(1/3)

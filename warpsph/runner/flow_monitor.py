@@ -115,7 +115,7 @@ class SectionFlowMonitor(Monitor):
     """The flow through every section of ``case.info["sections"]``, sampled at the run's frames.
 
     Per sample: the flow rate through every section from the particles in a slab
-    2 ``slab_half_thickness`` dx thick (:func:`slab_flow_rate`), averaged over the frame
+    2 ``slab_half_thickness`` dx thick (or the section's own ``half_thickness`` [m]) (:func:`slab_flow_rate`), averaged over the frame
     interval (taken after every ``every`` steps as well as at the frame: a slab holds a few rows
     of particles, and a row entering or leaving it moves one reading by ~25 %, so that frame
     snapshots alone scattered an intersection's balance by +-1 % over 20 samples), and from
@@ -171,7 +171,8 @@ class SectionFlowMonitor(Monitor):
         slab = self.slab_half_thickness * case.params.numerics.dx
         sections = case.info["sections"]
         for s in sections:
-            self.between[s["name"]] = self.between.get(s["name"], 0.0) + slab_flow_rate(frame, volume, s, slab)
+            half = s.get("half_thickness") or slab  # a section's own slab, or the monitor's
+            self.between[s["name"]] = self.between.get(s["name"], 0.0) + slab_flow_rate(frame, volume, s, half)
         self.between_count += 1
         if not at_frame:
             return None  # a reading between frames: it goes into the next frame's mean
