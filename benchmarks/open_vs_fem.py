@@ -68,6 +68,32 @@ def markdown(table: list[dict], source: str) -> str:
     return "\n".join(lines)
 
 
+def section_readings(rows: list[dict], folder: Path) -> str:
+    """Each section's two readings of the flow rate, relative to the row's mean over the
+    sections: the slab (the study's `sections`) and the interpolated line
+    (`sections_interpolated`), from points/<id>/summary.json beside the results (empty when
+    the points are not there). A measuring error locked to the wall's phase shows as the
+    throats and the crests reading apart, in opposite directions for the two."""
+    lines = []
+    for r in sorted(rows, key=lambda r: (_num(r.get("case.a")) or 0.0, _num(r.get("re")) or 0.0)):
+        summary = folder / "points" / str(r.get("id")) / "summary.json"
+        if not summary.exists():
+            continue
+        flow = json.loads(summary.read_text()).get("monitors", {}).get("section_flow", {})
+        slab, line = flow.get("sections"), flow.get("sections_interpolated")
+        if not slab or not line:
+            continue
+        if not lines:
+            names = list(slab)
+            lines = ["Each section's flow rate / the mean over the sections - 1, slab | interpolated line:", "",
+                     "| a [mm] | Re | " + " | ".join(names) + " |", "|" + "---|" * (2 + len(names))]
+        mean_slab, mean_line = sum(slab.values()) / len(slab), sum(line.values()) / len(line)
+        cells = [f"{slab[n] / mean_slab - 1:+.2%} \\| {line[n] / mean_line - 1:+.2%}" for n in slab]
+        a = _num(r.get("case.a")) or 0.0
+        lines.append(f"| {a * 1e3:g} | {r.get('re')} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("results", help="a varying-aperture study's results.json")
@@ -81,6 +107,9 @@ def main(argv=None) -> int:
     data = json.loads(path.read_text())
     rows = data["rows"] if isinstance(data, dict) else data
     text = markdown(compare(rows, fem_lookup(args.fem)), path.name)
+    readings = section_readings(rows, path.parent)
+    if readings:
+        text += "\n\n" + readings
     print(text)
     if args.title:
         append_results(args.title, text)
