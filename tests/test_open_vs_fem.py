@@ -19,3 +19,19 @@ def test_rows_meet_their_own_reference():
     assert table[2]["fem"] is None and table[2]["error"] is None  # no reference at a = 0.05 in this dict
     text = open_vs_fem.markdown(table, "results.json")
     assert "+2.00%" in text and "| 0.1 | 10 |" in text and "InstabilityError" in text
+
+
+def test_section_readings_are_each_relative_to_their_own_mean(tmp_path):
+    """Each row's sections from its point's summary: slab | interpolated line, each over its own
+    mean; a row without a summary is left out."""
+    import json
+
+    point = tmp_path / "points" / "abc"
+    point.mkdir(parents=True)
+    flow = {"sections": {"x=0.001": 1.01, "x=0.002": 0.99}, "sections_interpolated": {"x=0.001": 0.98, "x=0.002": 1.02}}
+    (point / "summary.json").write_text(json.dumps({"monitors": {"section_flow": flow}}))
+    rows = [{"id": "abc", "case.a": 5e-5, "re": 1}, {"id": "missing", "case.a": 1e-4, "re": 1}]
+    text = open_vs_fem.section_readings(rows, tmp_path)
+    assert "| 0.05 | 1 | +1.00% \\| -2.00% | -1.00% \\| +2.00% |" in text
+    assert "| 0.1 |" not in text
+    assert open_vs_fem.section_readings(rows[1:], tmp_path) == ""
