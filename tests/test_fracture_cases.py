@@ -203,9 +203,10 @@ def test_varying_aperture_runs_and_measures(tmp_path):
 
 
 def test_section_flow_is_averaged_over_the_frame_interval(tmp_path, monkeypatch):
-    """The slab fluxes are read after every ``every`` steps as well as at each frame, and a
-    frame's sample is their mean over the interval since the previous frame: with the reading
-    replaced by the step count, each sample is the mean step number of its readings."""
+    """The slab fluxes and the port layers' fluxes are read after every ``every`` steps as well
+    as at each frame, and a frame's sample is their mean over the interval since the previous
+    frame: with the readings replaced by the step count, each sample is the mean step number of
+    its readings."""
     import warpsph.runner.flow_monitor as fm
 
     c = fc.parallel_plates_case(gradient=1e-3, n_across=N, length=2e-3)
@@ -222,6 +223,7 @@ def test_section_flow_is_averaged_over_the_frame_interval(tmp_path, monkeypatch)
         return original(run)
 
     monkeypatch.setattr(fm, "slab_flow_rate", reading)
+    monkeypatch.setattr(fm, "port_mass_fluxes", lambda sim: {"inlet": 2.0 * seen[-1], "outlet": 3.0 * seen[-1]})
     monitor.sample = sample
     end = 0.03
     run = Run(Simulation(c, threads=1), tmp_path, end, output=OutputSettings(interval=end / 3), progress="none",
@@ -239,6 +241,9 @@ def test_section_flow_is_averaged_over_the_frame_interval(tmp_path, monkeypatch)
         assert readings[-1] == stop and len(readings) >= 2  # between the frames, and the frame itself
         for value in h["sections"].values():
             assert value == pytest.approx(np.mean(readings))
+        rho0 = c.params.fluid.density  # and the port layers' fluxes, / rho0
+        assert h["port_flux"] == pytest.approx({"inlet": 2.0 * np.mean(readings) / rho0,
+                                                "outlet": 3.0 * np.mean(readings) / rho0})
         start = stop
 
 

@@ -121,7 +121,8 @@ class SectionFlowMonitor(Monitor):
     snapshots alone scattered an intersection's balance by +-1 % over 20 samples), and from
     the interpolated
     velocity (:func:`section_flow_rate`, reported as ``sections_interpolated``), the pressure
-    fits (:func:`pressure_fits`), the layer flux of each port (:func:`port_mass_fluxes` / rho0),
+    fits (:func:`pressure_fits`), the layer flux of each port (:func:`port_mass_fluxes` / rho0,
+    averaged over the frame interval like the slabs),
     the mass crossed per port, the fluid's count, mass and volume.
 
     Steady: once the run is past half its end time, every section's flow rate averaged over the
@@ -143,8 +144,10 @@ class SectionFlowMonitor(Monitor):
         self.slab_half_thickness, self.stop_when_steady = slab_half_thickness, stop_when_steady
         if every is not None:
             self.every = max(0, int(every))
-        #: slab fluxes read since the last frame: {section: sum}, and how many readings
+        #: slab fluxes read since the last frame: {section: sum}, the port layers' {port: sum},
+        #: and how many readings
         self.between: dict = {}
+        self.between_ports: dict = {}
         self.between_count = 0
         self.history: list[dict] = []
         self.steady = False
@@ -173,16 +176,20 @@ class SectionFlowMonitor(Monitor):
         for s in sections:
             half = s.get("half_thickness") or slab  # a section's own slab, or the monitor's
             self.between[s["name"]] = self.between.get(s["name"], 0.0) + slab_flow_rate(frame, volume, s, half)
+        # the port layers likewise: an outlet's layer gains and loses whole columns as particles
+        # cross and leave, so one reading of its flux swings by several per cent
+        for name, f in (port_mass_fluxes(sim) if sim.boundaries else {}).items():
+            self.between_ports[name] = self.between_ports.get(name, 0.0) + f
         self.between_count += 1
         if not at_frame:
             return None  # a reading between frames: it goes into the next frame's mean
         q = {name: total / self.between_count for name, total in self.between.items()}
-        self.between, self.between_count = {}, 0
+        flux = {name: total / self.between_count for name, total in self.between_ports.items()}
+        self.between, self.between_ports, self.between_count = {}, {}, 0
         rho0 = case.params.fluid.density
         self.reference = {"rho0": rho0, "n_fluid": case.info.get("n_fluid")}
         self.planned = self._planned(run)
         q_interp = {s["name"]: section_flow_rate(sim, s) for s in sections}
-        flux = port_mass_fluxes(sim) if sim.boundaries else {}
         fluid = frame["kind"] == 0
         self.history.append({"time": sim.time, "steps": sim.steps, "sections": q, "interpolated": q_interp,
                              "port_flux": {n: f / rho0 for n, f in flux.items()},
@@ -213,13 +220,14 @@ class SectionFlowMonitor(Monitor):
     def state(self) -> dict:
         return {"history": self.history, "steady": self.steady, "steady_since": self.steady_since,
                 "counts": self.counts, "reference": self.reference, "planned": self.planned,
-                "between": self.between, "between_count": self.between_count}
+                "between": self.between, "between_ports": self.between_ports, "between_count": self.between_count}
 
     def restore(self, state: dict) -> None:
         self.history = finite(state["history"])
         self.steady, self.steady_since = bool(state["steady"]), state["steady_since"]
         self.counts, self.reference, self.planned = state["counts"], state["reference"], state["planned"]
         self.between, self.between_count = dict(state.get("between", {})), int(state.get("between_count", 0))
+        self.between_ports = dict(state.get("between_ports", {}))
 
     def result(self) -> dict:
         """Averages over the last ``average`` samples: ``sections`` and ``sections_interpolated``
