@@ -116,6 +116,32 @@ def test_ctrl_c_checkpoints_the_step_under_way(tmp_path):
     assert resumed.sim.steps == 51
 
 
+def test_sigterm_is_ctrl_c_where_the_command_line_says_so(tmp_path):
+    """Under ``sigterm_as_ctrl_c`` (the command line's), a first SIGTERM lets the step under way
+    finish and checkpoints it, as Ctrl-C does; both handlers are put back afterwards."""
+    from warpsph.runner.interrupt import sigterm_as_ctrl_c, terminate_as_interrupt
+
+    before = signal.getsignal(signal.SIGTERM)
+    run = make_run(tmp_path, 1.0)
+    real_step = run.sim.step
+
+    def step(dt_max=None):
+        if run.sim.steps == 30:
+            signal.raise_signal(signal.SIGTERM)
+        return real_step(dt_max)
+
+    run.sim.step = step
+    with sigterm_as_ctrl_c():
+        assert signal.getsignal(signal.SIGTERM) is terminate_as_interrupt
+        with pytest.raises(KeyboardInterrupt):
+            run.run()
+        assert signal.getsignal(signal.SIGTERM) is terminate_as_interrupt
+    assert signal.getsignal(signal.SIGTERM) is before
+    _, meta = load_checkpoint(tmp_path / runner.CHECKPOINT_NAME)
+    assert meta["solver"]["step"] == 31 == run.sim.steps
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "interrupted"
+
+
 def test_checkpoints_by_the_clock(tmp_path):
     every_step = make_run(tmp_path / "a", 0.01, output="checkpoint_wall_interval = 1e-9")
     every_step.run()

@@ -138,6 +138,34 @@ def test_resume_is_bit_for_bit(tmp_path):
     assert summary["resumed_from"]["step"] == half.sim.steps and summary["steps"] == ref.sim.steps
 
 
+def test_sigterm_stops_a_background_run_cleanly(tmp_path):
+    """A run started as ``&`` or nohup start it (SIGINT ignored) and stopped with SIGTERM, as a
+    batch scheduler or ``kill`` stops it: exit 130 with the one-line message, no traceback, a
+    checkpoint of the last whole step and an "interrupted" summary."""
+    out = tmp_path / "stopped"
+    case = tmp_path / "case.toml"
+    case.write_text(case_text(5.0, checkpoint_every=25))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "warpsph.cli", "run", str(case), "--out", str(out), "--quiet"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=ROOT, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        deadline = time.time() + 60
+        ckpt = out / runner.CHECKPOINT_NAME
+        while time.time() < deadline and not (ckpt.exists() and load_checkpoint(ckpt)[1]["solver"]["step"] >= 50):
+            assert proc.poll() is None, proc.stderr.read()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        err = proc.communicate(timeout=60)[1]
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    summary = json.loads((out / runner.SUMMARY_NAME).read_text())
+    _, meta = load_checkpoint(out / runner.CHECKPOINT_NAME)
+    assert summary["status"] == "interrupted" and meta["solver"]["step"] >= 50
+
+
 def test_killed_run_keeps_usd_and_checkpoint_and_resumes(tmp_path):
     out = tmp_path / "killed"
     case = tmp_path / "case.toml"

@@ -26,7 +26,8 @@ EXIT_CODES = {
     3: "the run stopped unstable (NaN, a particle through a wall, density drift, collapsed time step); "
        "the frames and the last checkpoint are kept",
     4: "internal error: a one-line message; rerun with --debug (or WARPSPH_DEBUG=1) for the traceback",
-    130: "interrupted (Ctrl-C); a run writes a checkpoint first, resume with warpsph run --resume DIR",
+    130: "interrupted (Ctrl-C, or SIGTERM as a batch scheduler or kill sends it); a run writes a checkpoint "
+         "first, resume with warpsph run --resume DIR",
 }
 
 #: what Warp prints on a machine without the NVIDIA driver, although the CPU is all it needs
@@ -114,7 +115,10 @@ def main(argv=None) -> int:
         warnings.showwarning = _show_warning(debug)
         try:
             init_warp_quietly()
-            return int(args.func(args) or 0)
+            from .runner.interrupt import sigterm_as_ctrl_c
+
+            with sigterm_as_ctrl_c():
+                return int(args.func(args) or 0)
         except ParameterError as exc:
             print(f"warpsph: error: {_one_line(exc)}", file=sys.stderr)
             return 2
