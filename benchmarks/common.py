@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import datetime
+import json
 import os
 import platform
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -68,3 +70,22 @@ def json_folder(record: bool) -> Path:
         folder.mkdir(exist_ok=True)
         return folder
     return Path(tempfile.mkdtemp(prefix="warpsph-benchmark-"))
+
+
+def study_rows(path, tool: str) -> list[dict] | None:
+    """The rows of a study's results.json; None, with the one-line message of ``tool``, when
+    the file is not there."""
+    path = Path(path)
+    if not path.exists():
+        print(f"{tool}: {path}: no such file", file=sys.stderr)
+        return None
+    data = json.loads(path.read_text())
+    return data["rows"] if isinstance(data, dict) else data
+
+
+def report(text: str, title: str | None) -> None:
+    """Print a benchmark's table; with a title, also append it to benchmarks/results.md."""
+    print(text)
+    if title:
+        append_results(title, text)
+

@@ -9,14 +9,13 @@ the outflow beside the fracture-network model.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from common import append_results  # noqa: E402
+from common import report, study_rows  # noqa: E402
 
 #: (column, row key, format)
 COLUMNS = (("alpha [deg]", "case.alpha_deg", "g"), ("Re", "re", "g"), ("balance: sections", "balance", "+.2%"),
@@ -48,19 +47,15 @@ def main(argv=None) -> int:
     p.add_argument("results", help="an intersection study's results.json")
     p.add_argument("--title", default=None, help="append the table to benchmarks/results.md under this title")
     args = p.parse_args(argv)
-    path = Path(args.results)
-    if not path.exists():
-        print(f"intersection_balance: {path}: no such file", file=sys.stderr)
+    rows = study_rows(args.results, "intersection_balance")
+    if rows is None:
         return 2
-    data = json.loads(path.read_text())
     text = ("balance: (out - in) / in over the averaging window (the last quarter of the samples) of "
             "the slabs across each branch (sections), the port layers' fluxes, and the particles counted "
             "across the ports (crossed mass: whole particles, so coarse at low Re); fluid mass rate: the "
             "slope of the fluid's mass over the second half of the run / the inflow (negative: the "
-            "domain drains).\n\n" + markdown(data["rows"] if isinstance(data, dict) else data))
-    print(text)
-    if args.title:
-        append_results(args.title, text)
+            "domain drains).\n\n" + markdown(rows))
+    report(text, args.title)
     return 0
 
 

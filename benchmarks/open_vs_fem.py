@@ -23,7 +23,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))  # this checkout's warpsph, not an installed one
 
-from common import append_results  # noqa: E402
+from common import report, study_rows  # noqa: E402
 from wavy_periodic import FEM_DEFAULT, fem_lookup  # noqa: E402
 
 
@@ -101,18 +101,14 @@ def main(argv=None) -> int:
     p.add_argument("--title", default=None, help="append the table to benchmarks/results.md under this title")
     args = p.parse_args(argv)
     path = Path(args.results)
-    if not path.exists():
-        print(f"open_vs_fem: {path}: no such file", file=sys.stderr)
+    rows = study_rows(path, "open_vs_fem")
+    if rows is None:
         return 2
-    data = json.loads(path.read_text())
-    rows = data["rows"] if isinstance(data, dict) else data
     text = markdown(compare(rows, fem_lookup(args.fem)), path.name)
     readings = section_readings(rows, path.parent)
     if readings:
         text += "\n\n" + readings
-    print(text)
-    if args.title:
-        append_results(args.title, text)
+    report(text, args.title)
     return 0
 
 
