@@ -223,7 +223,10 @@ def test_section_flow_is_averaged_over_the_frame_interval(tmp_path, monkeypatch)
         return original(run)
 
     monkeypatch.setattr(fm, "slab_flow_rate", reading)
-    monkeypatch.setattr(fm, "port_mass_fluxes", lambda sim: {"inlet": 2.0 * seen[-1], "outlet": 3.0 * seen[-1]})
+    def port_reading(sim, frame=None, mass=None):
+        return {"inlet": 2.0 * seen[-1], "outlet": 3.0 * seen[-1]}
+
+    monkeypatch.setattr(fm, "port_mass_fluxes", port_reading)
     monitor.sample = sample
     end = 0.03
     run = Run(Simulation(c, threads=1), tmp_path, end, output=OutputSettings(interval=end / 3), progress="none",

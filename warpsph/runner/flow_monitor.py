@@ -82,13 +82,16 @@ def _fit(s, p) -> dict:
     return {"gradient": float(g), "p_port": float(c), "n": int(len(s))}
 
 
-def port_mass_fluxes(sim) -> dict[str, float]:
-    """Instantaneous mass flux through each port [kg/(m s)] from its layer particles."""
+def port_mass_fluxes(sim, frame: dict | None = None, mass: np.ndarray | None = None) -> dict[str, float]:
+    """Instantaneous mass flux through each port [kg/(m s)] from its layer particles.
+    ``frame`` (:meth:`Simulation.frame`) and ``mass`` (float64): the state a caller already
+    copied to the host, so that it is not copied again."""
     b = sim.boundaries
-    kind = sim.state.kind.numpy()
-    x = sim.state.x.numpy().astype(np.float64)
-    v = sim.state.v.numpy().astype(np.float64)
-    m = sim.model.mass.numpy().astype(np.float64)
+    if frame is None:
+        frame = {"kind": sim.state.kind.numpy(), "position": sim.state.x.numpy().astype(np.float64),
+                 "velocity": sim.state.v.numpy().astype(np.float64)}
+    kind, x, v = frame["kind"], frame["position"], frame["velocity"]
+    m = sim.model.mass.numpy().astype(np.float64) if mass is None else mass
     out = {}
     for port in b.spec.ports:
         want = ENTRY if port.kind == "inlet" else EXIT
@@ -115,8 +118,8 @@ class SectionFlowMonitor(Monitor):
     """The flow through every section of ``case.info["sections"]``, sampled at the run's frames.
 
     Per sample: the flow rate through every section from the particles in a slab
-    2 ``slab_half_thickness`` dx thick (or the section's own ``half_thickness`` [m]) (:func:`slab_flow_rate`), averaged over the frame
-    interval (taken after every ``every`` steps as well as at the frame: a slab holds a few rows
+    2 ``slab_half_thickness`` dx thick, or twice the section's own ``half_thickness`` [m]
+    (:func:`slab_flow_rate`), averaged over the frame interval (taken after every ``every`` steps as well as at the frame: a slab holds a few rows
     of particles, and a row entering or leaving it moves one reading by ~25 %, so that frame
     snapshots alone scattered an intersection's balance by +-1 % over 20 samples), and from
     the interpolated
@@ -178,7 +181,7 @@ class SectionFlowMonitor(Monitor):
             self.between[s["name"]] = self.between.get(s["name"], 0.0) + slab_flow_rate(frame, volume, s, half)
         # the port layers likewise: an outlet's layer gains and loses whole columns as particles
         # cross and leave, so one reading of its flux swings by several per cent
-        for name, f in (port_mass_fluxes(sim) if sim.boundaries else {}).items():
+        for name, f in (port_mass_fluxes(sim, frame, mass) if sim.boundaries else {}).items():
             self.between_ports[name] = self.between_ports.get(name, 0.0) + f
         self.between_count += 1
         if not at_frame:
