@@ -57,7 +57,7 @@ def test_the_fit_rows_carry_the_measured_onset():
     assert fit["re_range"][0] == pytest.approx(0.1)  # the measured onset's reference point
     assert 0.5 < fit["re_nonlinear_10pct_measured"] < 2.0
     line, = [x for x in markdown_tables({"rows": [], "forchheimer": [fit], "convergence": []}).splitlines()
-             if x.startswith("| 0.3 | 1 | 10 | 3 |")]
+             if x.startswith("| 0.3 | 1 | 10 | default | 3 |")]
     assert line.endswith(f"| {fit['re_nonlinear_10pct_measured']:.3g} |")
 
 
@@ -103,13 +103,13 @@ def test_resume_continues_each_fracture_from_its_saved_state(tmp_path, monkeypat
     first = [p for p in points if p["reynolds"] == 1.0]
     rows = study.run_study(first, tmp_path, log=None)["rows"]
     assert calls == [(0.1, 1.0, None), (0.2, 1.0, None)]
-    saved = study.load_state(tmp_path, (0.1, 1, 10))
+    saved = study.load_state(tmp_path, (0.1, 1, 10, "default"))
     assert saved["re_sph"] == 1.0 and np.array_equal(saved["x"], np.full((4, 3), 1.0))
     calls.clear()
     study.run_study(points, tmp_path, log=None, rows=rows)
     # the Re 1 rows are kept; Re 10 continues from the saved Re 1 states, Re 20 from Re 10's
     assert calls == [(0.1, 10.0, 1.0), (0.2, 10.0, 1.0), (0.1, 20.0, 10.0), (0.2, 20.0, 10.0)]
-    assert not study.state_path(tmp_path, (0.1, 1, 10)).exists()  # the failed Re 20 point dropped it
+    assert not study.state_path(tmp_path, (0.1, 1, 10, "default")).exists()  # the failed Re 20 point dropped it
 
 
 def _forchheimer_rows(A=2e9, B=3e14, nu=1e-6, rho=1e3, ratio=0.8):
@@ -191,3 +191,63 @@ def test_a_point_started_from_the_fit_sizes_its_sound_speed_with_a_margin():
     assert case.info["body_force"] == pytest.approx(force)
     assert case.params.scales.velocity == pytest.approx(study.START_SPEED_FACTOR * plain.params.scales.velocity)
     assert case.info["expected_flow_ratio"] == pytest.approx(ratio)
+
+
+def test_each_scheme_keeps_its_own_states_fits_and_pairs(tmp_path, monkeypatch):
+    """The study's scheme is part of a fracture's identity: a delta_plus point neither continues
+    from the default's state nor joins its fit, and two resolutions pair only within a scheme.
+    Rows written before the study took a scheme are the default's."""
+    from warpsph.analysis import rough_fracture_study as study
+
+    starts = []
+
+    def fake_point(point, start=None, threads=None, log=None, earlier=None):
+        starts.append((point.get("scheme"), point["reynolds"], None if start is None else start["point"]["scheme"]))
+        row = {"relative_std": 0.1, "seed": 1, "reynolds_target": point["reynolds"], "n_across": point["n_across"],
+               "scheme": point["scheme"], "steady": True, "error": ""}
+        state = {"x": np.zeros((1, 3)), "v": np.zeros((1, 3)), "drho": np.zeros(1), "point": dict(point),
+                 "body_force": 1.0, "bulk_modulus": 1.0, "re_sph": point["reynolds"], "speed_max": 0.1}
+        return row, state
+
+    monkeypatch.setattr(study, "study_point", fake_point)
+    monkeypatch.setattr(study, "write_tables", lambda rows, out_dir, stem="rough_fracture": {"rows": rows})
+    points = [p for scheme in ("default", "delta_plus") for p in study.plan((0.1,), (1,), (1.0, 10.0), 10, 0,
+                                                                            scheme=scheme)]
+    study.run_study(points, tmp_path, log=None)
+    assert sorted(starts) == [("default", 1.0, None), ("default", 10.0, "default"),
+                              ("delta_plus", 1.0, None), ("delta_plus", 10.0, "delta_plus")]
+    assert study.state_path(tmp_path, (0.1, 1, 10, "default")).name == "sigma0.1_seed1_across10.npz"
+    assert study.load_state(tmp_path, (0.1, 1, 10, "delta_plus"))["point"]["scheme"] == "delta_plus"
+
+    old = _forchheimer_rows()                                       # no "scheme": the default's
+    new = [dict(r, scheme="delta_plus", minus_grad_p=2 * r["minus_grad_p"]) for r in old]
+    fits = {f["scheme"]: f for f in forchheimer(old + new)}
+    assert set(fits) == {"default", "delta_plus"} and fits["delta_plus"]["A"] == pytest.approx(2 * fits["default"]["A"])
+    finer = dict(new[0], n_across=15, e_h_sph=1.0, particles=1)
+    rows = [dict(r, e_h_sph=1.0, particles=1) for r in old + new] + [finer]
+    pair, = convergence(rows)
+    assert pair["scheme"] == "delta_plus" and (pair["coarse"], pair["fine"]) == (10, 15)
+    text = markdown_tables({"rows": [dict(new[0], error="stopped")], "forchheimer": list(fits.values()),
+                            "convergence": [pair]})
+    assert "| 0.1 | 1 | 10 | delta_plus | | 0.1 | stopped |" in text
+    assert "| 0.1 | 1 | 10 | delta_plus | 3 |" in text and "| 0.1 | 1 | 0.1 | delta_plus | 10 -> 15 |" in text
+
+
+def test_a_points_scheme_reaches_its_case():
+    from warpsph.analysis import rough_fracture_study as study
+
+    small = dict(relative_std=0.1, seed=1, n_across=6, length=4e-4, mean_aperture=1e-4, surface_cells=32)
+    case, p = study._case(dict(small, reynolds=1.0, scheme="delta_plus"), None)
+    assert case.params.numerics.scheme == "delta_plus" and p["scheme"] == "delta_plus"
+    case, p = study._case(dict(small, reynolds=1.0), None)
+    assert case.params.numerics.scheme == "default" == p["scheme"]
+
+
+@pytest.mark.parametrize("option", ["--scheme", "--kernel"])
+def test_the_study_command_refuses_an_unknown_scheme_or_kernel_in_one_line(option, capsys, tmp_path):
+    from warpsph.analysis import rough_fracture_study as study
+
+    assert study.main([option, "nope", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and option in err and "'nope'" in err
+    assert not (tmp_path / "out").exists()

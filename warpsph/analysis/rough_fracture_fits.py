@@ -57,7 +57,7 @@ def forchheimer(rows: list[dict]) -> list[dict]:
         re = q / nu
         re_max = float(re.max())
         e_linear = float((12.0 * mu / A) ** (1.0 / 3.0))
-        fits.append({"relative_std": key[0], "seed": key[1], "n_across": key[2], "points": len(rs),
+        fits.append({"relative_std": key[0], "seed": key[1], "n_across": key[2], "scheme": key[3], "points": len(rs),
                      "A": float(A), "B": float(B), "e_h_linear": e_linear,
                      "e_h_linear_over_mean": e_linear / rs[0]["mean_aperture"],
                      "re_nonlinear_10pct": float(re_star), "re_range": [float(re.min()), re_max],
@@ -68,16 +68,18 @@ def forchheimer(rows: list[dict]) -> list[dict]:
 
 
 def convergence(rows: list[dict]) -> list[dict]:
-    """The same fracture and Re at two resolutions: e_h(finer) / e_h(coarser) - 1."""
+    """The same fracture, scheme and Re at two resolutions: e_h(finer) / e_h(coarser) - 1."""
     out = []
     by = {}
     for r in rows:
         if not r.get("error"):
-            by.setdefault((r["relative_std"], r["seed"], r["reynolds_target"]), []).append(r)
+            sigma, seed, _, scheme = fracture_key(r)
+            by.setdefault((sigma, seed, r["reynolds_target"], scheme), []).append(r)
     for key, rs in sorted(by.items()):
         rs = sorted(rs, key=lambda r: r["n_across"])
         for a, b in zip(rs, rs[1:]):
-            out.append({"relative_std": key[0], "seed": key[1], "reynolds_target": key[2], "coarse": a["n_across"],
+            out.append({"relative_std": key[0], "seed": key[1], "reynolds_target": key[2], "scheme": key[3],
+                        "coarse": a["n_across"],
                         "fine": b["n_across"], "particles_fine": b["particles"],
                         "e_h_change": b["e_h_sph"] / a["e_h_sph"] - 1.0})
     return out

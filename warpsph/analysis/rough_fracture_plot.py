@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .rough_fracture_states import DEFAULT_SCHEME, fracture_key
+
 
 def plot_study(result: dict, path) -> Path:
     import matplotlib
@@ -16,17 +18,17 @@ def plot_study(result: dict, path) -> Path:
     import matplotlib.pyplot as plt
 
     rows = [r for r in result["rows"] if not r.get("error")]
-    fits = {(f["relative_std"], f["seed"], f["n_across"]): f for f in result["forchheimer"]}
+    fits = {fracture_key(f): f for f in result["forchheimer"]}
     sigmas = sorted({r["relative_std"] for r in rows})
     colours = dict(zip(sigmas, plt.cm.viridis(np.linspace(0.1, 0.85, max(len(sigmas), 1)))))
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    keys = sorted({(r["relative_std"], r["seed"], r["n_across"]) for r in rows})
+    keys = sorted({fracture_key(r) for r in rows})
     for key in keys:
-        rs = sorted((r for r in rows if (r["relative_std"], r["seed"], r["n_across"]) == key), key=lambda r: r["re_sph"])
+        rs = sorted((r for r in rows if fracture_key(r) == key), key=lambda r: r["re_sph"])
         c = colours[key[0]]
         re = np.array([r["re_sph"] for r in rs])
         marker = "o" if key[2] == min(k[2] for k in keys) else "s"
-        label = f"σ/<e> = {key[0]:g}, seed {key[1]}, {key[2]} across"
+        label = f"σ/<e> = {key[0]:g}, seed {key[1]}, {key[2]} across" + ("" if key[3] == DEFAULT_SCHEME else f", {key[3]}")
         ax1.plot(re, [r["e_h_sph_over_mean"] for r in rs], marker=marker, color=c, ls="-" if key[1] % 2 else "--",
                  label=label, ms=5)
         ax1.axhline(rs[0]["e_h_reynolds_over_mean"], color=c, lw=0.8, ls=":")

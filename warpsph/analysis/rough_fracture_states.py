@@ -13,11 +13,14 @@ from ..io.files import atomic_path
 
 #: particles across the mean aperture of a point that does not say (the study's sweep)
 DEFAULT_ACROSS = 10
+#: the scheme of a point that does not say (rows written before the study took a scheme)
+DEFAULT_SCHEME = "default"
 
 
 def fracture_key(p: dict) -> tuple:
-    """(sigma_e / <e>, seed, particles across): one fracture at one resolution."""
-    return (p["relative_std"], p["seed"], p.get("n_across", DEFAULT_ACROSS))
+    """(sigma_e / <e>, seed, particles across, scheme): one fracture at one resolution, run with
+    one scheme. A state or a fit is never shared between schemes."""
+    return (p["relative_std"], p["seed"], p.get("n_across", DEFAULT_ACROSS), p.get("scheme") or DEFAULT_SCHEME)
 
 
 #: the folder (under the study's) of each fracture's last steady state
@@ -25,8 +28,9 @@ STATE_DIR = "states"
 
 
 def state_path(out_dir, key: tuple) -> Path:
-    sigma, seed, across = key
-    return Path(out_dir) / STATE_DIR / f"sigma{sigma:g}_seed{seed}_across{across}.npz"
+    sigma, seed, across, scheme = key
+    suffix = "" if scheme == DEFAULT_SCHEME else f"_{scheme}"   # the default's names as before
+    return Path(out_dir) / STATE_DIR / f"sigma{sigma:g}_seed{seed}_across{across}{suffix}.npz"
 
 
 def save_state(out_dir, state: dict) -> None:

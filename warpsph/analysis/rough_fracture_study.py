@@ -35,16 +35,19 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import schemes
 from ..cases import rough_fracture
 from ..errors import CapacityError, InstabilityError
 from ..io.files import atomic_path, write_json_atomic
+from ..kernels.smoothing import SUPPORT_FACTOR
 from ..simulation import Simulation
 from .flow3d import flow_rate, neighbour_counts, run_to_steady
 from .rough_fracture_fits import convergence, forchheimer
-from .rough_fracture_states import DEFAULT_ACROSS, fracture_key, load_state, save_state, state_path
+from .rough_fracture_states import (DEFAULT_ACROSS, DEFAULT_SCHEME, fracture_key, load_state, save_state,
+                                    state_path)
 
 DEFAULTS = {"hurst": 0.8, "mean_aperture": 2.0e-4, "length": 0.8e-3, "n_across": DEFAULT_ACROSS,
-            "rel_tol": 1.0e-3, "max_windows": 20.0, "surface_cells": 128}
+            "rel_tol": 1.0e-3, "max_windows": 20.0, "surface_cells": 128, "scheme": DEFAULT_SCHEME}
 #: the sound speed of a continued point takes V = this times the fastest fluid speed of the
 #: previous steady state, scaled by the ratio of the body forces
 SPEED_MARGIN = 1.3
@@ -84,7 +87,7 @@ def _case(point: dict, start: dict | None, earlier: list[dict] | None = None):
     the measured one either way."""
     p = {**DEFAULTS, **point}
     kwargs = {k: p[k] for k in ("n_across", "mean_aperture", "relative_std", "hurst", "length", "seed",
-                                "surface_cells")}
+                                "surface_cells", "scheme")}
     for key in ("mismatch_wavelength", "cutoff_wavelength", "kernel", "h_factor", "density_diffusion", "wall_velocity"):
         if p.get(key) is not None:
             kwargs[key] = p[key]
@@ -144,7 +147,7 @@ def study_point(point: dict, start: dict | None = None, threads: int | None = No
         e_h = (12.0 * nu * q / force) ** (1.0 / 3.0) if q > 0 else float("nan")
         row = {
             "relative_std": p["relative_std"], "seed": p["seed"], "hurst": p["hurst"], "reynolds_target": p["reynolds"],
-            "n_across": p["n_across"], "dx": info["dx"], "kernel": case.params.numerics.kernel,
+            "n_across": p["n_across"], "scheme": p["scheme"], "dx": info["dx"], "kernel": case.params.numerics.kernel,
             "particles": sim.n_particles, "fluid": info["n_fluid"], "length": info["length"], "width": info["width"],
             "mean_aperture": e_mean, "relative_std_as_used": info["relative_std_as_used"],
             "contact_area_fraction": info["contact_area_fraction"], "body_force": force,
@@ -191,28 +194,31 @@ def write_tables(rows: list[dict], out_dir: Path, stem: str = "rough_fracture") 
 
 def markdown_tables(result: dict) -> str:
     """The study's rows, Forchheimer fits and resolution pairs as Markdown (docs/rough_fractures.md)."""
-    lines = ["| sigma/<e> | seed | across | particles | Re target | Re | e_h/<e> SPH | Reynolds eq. | ZB | "
-             "q / q_Reynolds | steady | steps | wall s |", "|" + "---|" * 13]
-    for r in sorted(result["rows"], key=lambda r: (r["relative_std"], r["seed"], r["n_across"], r["reynolds_target"])):
+    lines = ["| sigma/<e> | seed | across | scheme | particles | Re target | Re | e_h/<e> SPH | Reynolds eq. | ZB | "
+             "q / q_Reynolds | steady | steps | wall s |", "|" + "---|" * 14]
+    for r in sorted(result["rows"], key=lambda r: (fracture_key(r), r["reynolds_target"])):
+        scheme = fracture_key(r)[3]
         if r.get("error"):
-            lines.append(f"| {r['relative_std']:g} | {r['seed']} | {r['n_across']} | | {r['reynolds_target']:g} | "
-                         f"{r['error']} | | | | | | | |")
+            lines.append(f"| {r['relative_std']:g} | {r['seed']} | {r['n_across']} | {scheme} | | "
+                         f"{r['reynolds_target']:g} | {r['error']} | | | | | | | |")
             continue
-        lines.append(f"| {r['relative_std']:g} | {r['seed']} | {r['n_across']} | {r['particles']} | "
+        lines.append(f"| {r['relative_std']:g} | {r['seed']} | {r['n_across']} | {scheme} | {r['particles']} | "
                      f"{r['reynolds_target']:g} | {r['re_sph']:.3g} | {r['e_h_sph_over_mean']:.4f} | "
                      f"{r['e_h_reynolds_over_mean']:.4f} | {r['e_h_zb_over_mean']:.4f} | {r['q_over_q_reynolds']:.4f} | "
                      f"{r['steady']} | {r['steps']} | {r['wall_s']:.0f} |")
-    lines += ["", "| sigma/<e> | seed | across | points | Re range | e_h/<e> of A | Re at 10 % non-linear, fit | "
-              "extrapolated | Re at 10 %, measured |", "|" + "---|" * 9]
+    lines += ["", "| sigma/<e> | seed | across | scheme | points | Re range | e_h/<e> of A | "
+              "Re at 10 % non-linear, fit | extrapolated | Re at 10 %, measured |", "|" + "---|" * 10]
     for f in result["forchheimer"]:
         measured = f.get("re_nonlinear_10pct_measured")
         measured = f"{measured:.3g}" if measured is not None else f"> {f['re_range'][1]:.3g}"
-        lines.append(f"| {f['relative_std']:g} | {f['seed']} | {f['n_across']} | {f['points']} | "
+        lines.append(f"| {f['relative_std']:g} | {f['seed']} | {f['n_across']} | {fracture_key(f)[3]} | {f['points']} | "
                      f"{f['re_range'][0]:.3g}-{f['re_range'][1]:.3g} | {f['e_h_linear_over_mean']:.4f} | "
                      f"{f['re_nonlinear_10pct']:.3g} | {f['extrapolated']} | {measured} |")
-    lines += ["", "| sigma/<e> | seed | Re target | across | particles (fine) | e_h change |", "|" + "---|" * 6]
+    lines += ["", "| sigma/<e> | seed | Re target | scheme | across | particles (fine) | e_h change |",
+              "|" + "---|" * 7]
     for c in result["convergence"]:
-        lines.append(f"| {c['relative_std']:g} | {c['seed']} | {c['reynolds_target']:g} | {c['coarse']} -> "
+        lines.append(f"| {c['relative_std']:g} | {c['seed']} | {c['reynolds_target']:g} | "
+                     f"{c.get('scheme') or DEFAULT_SCHEME} | {c['coarse']} -> "
                      f"{c['fine']} | {c['particles_fine']} | {c['e_h_change']:+.2%} |")
     return "\n".join(lines)
 
@@ -238,14 +244,13 @@ def run_study(points: list[dict], out_dir, threads: int | None = None, log=print
         if key not in states and (state := load_state(out_dir, key)) is not None:
             states[key] = state  # a stopped run's last steady state of this fracture
         if log:
-            log(f"sigma/<e> = {p['relative_std']}, seed {p['seed']}, {p.get('n_across', DEFAULTS['n_across'])} across, "
-                f"Re = {p['reynolds']}")
+            log(f"sigma/<e> = {p['relative_std']}, seed {p['seed']}, {key[2]} across, {key[3]}, Re = {p['reynolds']}")
         try:
             row, states[key] = study_point(p, states.get(key), threads=threads, earlier=rows)
             save_state(out_dir, states[key])
         except (InstabilityError, CapacityError) as exc:
             row = {"relative_std": p["relative_std"], "seed": p["seed"], "reynolds_target": p["reynolds"],
-                   "n_across": p.get("n_across", DEFAULTS["n_across"]), "error": f"{type(exc).__name__}: {exc}"}
+                   "n_across": key[2], "scheme": key[3], "error": f"{type(exc).__name__}: {exc}"}
             states.pop(key, None)
             state_path(out_dir, key).unlink(missing_ok=True)  # the next point starts afresh, as it would have
         rows = [r for r in rows if (fracture_key(r), r["reynolds_target"]) != (key, p["reynolds"])] + [row]
@@ -293,6 +298,9 @@ def main(argv=None) -> int:
                    help="the middle sigma's second resolution (21: > 200k particles; 0: --convergence-across)")
     p.add_argument("--length", type=float, default=0.8e-3, help="the periodic patch's side [m]")
     p.add_argument("--kernel", default=None, help="smoothing kernel (default: the 3D default)")
+    p.add_argument("--scheme", default=DEFAULT_SCHEME,
+                   help=f"the SPH scheme of every point, one of {', '.join(schemes.names())} (a fracture's "
+                        f"states and fits are kept per scheme)")
     p.add_argument("--rel-tol", type=float, default=1.0e-3)
     p.add_argument("--high-re-seeds", type=int, nargs="+", default=None,
                    help="run Re > 1 only for these seeds (default: every seed)")
@@ -304,6 +312,12 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="a small smoke run (0.4 mm patch, <e> = 0.1 mm, Re 0.1 and 1 "
                                                        "at 6 across, Re 0.1 at 8)")
     args = p.parse_args(argv)
+    for option, value, known in (("--scheme", args.scheme, schemes.names()),
+                                 ("--kernel", args.kernel, tuple(SUPPORT_FACTOR))):
+        if value is not None and value not in known:   # before any run, in one line
+            print(f"{p.prog}: error: {option}: unknown {option[2:]} {value!r}; choose one of {', '.join(known)}",
+                  file=sys.stderr)
+            return 2
     if args.render:
         import json
 
@@ -311,12 +325,12 @@ def main(argv=None) -> int:
         # the fits from the rows, so that a JSON written before a column was added renders it
         print(markdown_tables(tables(rows)))
         return 0
-    extra = {"length": args.length, "rel_tol": args.rel_tol, "max_windows": args.max_windows}
+    extra = {"length": args.length, "rel_tol": args.rel_tol, "max_windows": args.max_windows, "scheme": args.scheme}
     if args.kernel:
         extra["kernel"] = args.kernel
     if args.quick:
         points = plan(args.sigma[:1], args.seeds[:1], (0.1, 1.0), 6, 8, 0.1, 0, length=0.4e-3,
-                      mean_aperture=1e-4, rel_tol=3e-3, max_windows=12.0, surface_cells=64)
+                      mean_aperture=1e-4, rel_tol=3e-3, max_windows=12.0, surface_cells=64, scheme=args.scheme)
     else:
         points = plan(args.sigma, args.seeds, args.re, args.across, args.convergence_across, 0.1, args.large_across,
                       args.high_re_seeds, **extra)
