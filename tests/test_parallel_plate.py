@@ -126,5 +126,16 @@ def test_parallel_plate_continues_from_its_checkpoint(tmp_path):
     assert [tuple(s) for s in continued["mean_velocity_history"]] == straight["mean_velocity_history"]
     assert continued["startup"] == straight["startup"]
     assert continued["mass_flux_in"] == straight["mass_flux_in"]
+    # run again once ended, from the file a checkpoint_dir names: not stepped, the same answer
+    from warpsph.analysis.open_validation import checkpoint_name
+
+    folder = tmp_path / "dir"
+    folder.mkdir()
+    (folder / checkpoint_name(0.001, N, "default")).write_bytes(ckpt.read_bytes())
+    again = run_parallel_plate(0.001, max_time=0.03, checkpoint_dir=folder, **common)
+    assert again["steps"] == continued["steps"] and len(again["resumed_at"]) == 2
+    assert again["mean_velocity_history"] == continued["mean_velocity_history"]
+    for key in ("mean_velocity_sph", "rel_error", "last_relative_change", "mass_flux_in", "mass_flux_out"):
+        assert again[key] == continued[key], key
     with pytest.raises(ParameterError, match="another run .*gradient"):
         run_parallel_plate(0.002, max_time=0.03, checkpoint=ckpt, **common)

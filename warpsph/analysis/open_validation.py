@@ -157,7 +157,7 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
                        driving: str = "body-force", rel_tol: float = 1.0e-3, window: float | None = None,
                        max_time: float | None = None, precision: str = "fp32", device: str = "cpu",
                        threads: int | None = None, log=print, estimate_only: bool = False,
-                       startup_time: float | None = STARTUP_TIME, checkpoint=None,
+                       startup_time: float | None = STARTUP_TIME, checkpoint=None, checkpoint_dir=None,
                        checkpoint_interval: float = 600.0, **case_kwargs) -> dict:
     """One gradient: run to steady state, then compare with eq. 16. Returns the run's dict.
 
@@ -167,11 +167,15 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
 
     ``checkpoint`` (a path): every ``checkpoint_interval`` wall seconds the state and the
     monitor's history go there, and a run that finds the file continues from it, bit for bit,
-    so a steady state that takes hours can be reached across several sittings."""
+    so a steady state that takes hours can be reached across several sittings; a run that had
+    already ended is not stepped again. ``checkpoint_dir`` (a folder): the same, in the file
+    :func:`checkpoint_name` gives for this gradient, resolution and scheme."""
     start = time.perf_counter()
     case = parallel_plate(gradient, n_across=n_across, aperture=aperture, length=length, driving=driving,
                           precision=precision, **case_kwargs)
     info, params = case.info, case.params
+    if checkpoint is None and checkpoint_dir is not None:
+        checkpoint = Path(checkpoint_dir) / checkpoint_name(gradient, n_across, params.numerics.scheme)
     nu = params.fluid.kinematic_viscosity
     v_cubic = info["mean_velocity_cubic_law"]
     tau = aperture**2 / (math.pi**2 * nu)
@@ -213,7 +217,10 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
         last_save = time.perf_counter()
         t_next = sim.time
         check_startup = startup_time is not None and driving == "body-force" and sim.time < startup_time <= max_time
-        while True:
+        history = run["mean_velocity_history"]
+        finished = bool(history) and (detector.steady or sim.time >= max_time * (1 - 1e-12))
+        u_mean = history[-1][1] if finished else None     # a checkpoint of a run that had ended
+        while not finished:
             t_next = min(t_next + interval, max_time)
             if check_startup and sim.time < startup_time < t_next:
                 t_next = startup_time  # the check's own sample
@@ -226,9 +233,8 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
             counts = _counts(sim)
             run["particle_counts"].append(counts)
             run["mean_velocity_history"].append((sim.time, u_mean))
-            if detector.update(sim.time, u_mean) or sim.time >= max_time * (1 - 1e-12):
-                break
-            if checkpoint is not None and time.perf_counter() - last_save >= checkpoint_interval:
+            finished = detector.update(sim.time, u_mean) or sim.time >= max_time * (1 - 1e-12)
+            if not finished and checkpoint is not None and time.perf_counter() - last_save >= checkpoint_interval:
                 _save_progress(checkpoint, sim, run, detector, fluxes, identity,
                                earlier_wall + time.perf_counter() - start)
                 last_save = time.perf_counter()
@@ -272,7 +278,9 @@ def _save_progress(path, sim, run, detector, fluxes, identity, wall_time_s) -> N
     arrays, meta = sim.checkpoint_state()
     meta["parallel_plate"] = {"identity": identity, "wall_time_s": wall_time_s, "fluxes": fluxes,
                               "detector": {"times": detector.times, "values": detector.values,
-                                           "steady_time": detector.steady_time},
+                                           "steady_time": detector.steady_time,
+                                           "last_change": detector.last_change if math.isfinite(detector.last_change)
+                                           else None},
                               "run": {k: run[k] for k in _CARRIED if k in run}}
     save_checkpoint(path, arrays, meta)
 
@@ -292,12 +300,20 @@ def _resume(path, sim, run, detector, fluxes, identity, log) -> float:
     sim.restore_state(arrays, meta)
     detector.times[:], detector.values[:] = saved["detector"]["times"], saved["detector"]["values"]
     detector.steady_time = saved["detector"]["steady_time"]
+    last_change = saved["detector"].get("last_change")      # not in the first checkpoints
+    detector.last_change = math.inf if last_change is None else float(last_change)
     fluxes[:] = [tuple(f) for f in saved["fluxes"]]
     run.update(saved["run"])
+    run["mean_velocity_history"] = [tuple(s) for s in run.get("mean_velocity_history", [])]  # as the loop appends
     run.setdefault("resumed_at", []).append({"time_s": sim.time, "steps": sim.steps})
     if log:
         log(f"  continuing from {path} at t = {sim.time:.4g} s, step {sim.steps}")
     return float(saved["wall_time_s"])
+
+
+def checkpoint_name(gradient: float, n_across: int, scheme: str) -> str:
+    """The file a gradient's run checkpoints to in a ``checkpoint_dir``."""
+    return f"parallel_plate_{n_across}_{scheme}_dhdx{gradient:g}.npz"
 
 
 def validate_parallel_plate(gradients=(0.001, 0.01), json_path=None, log=print, checkpoint_dir=None,
@@ -314,11 +330,7 @@ def validate_parallel_plate(gradients=(0.001, 0.01), json_path=None, log=print, 
 
     with recorded(result, json_path) as save:
         for g in gradients:
-            checkpoint = None
-            if checkpoint_dir is not None:
-                checkpoint = Path(checkpoint_dir) / (f"parallel_plate_{kwargs.get('n_across', 40)}_"
-                                                     f"{kwargs.get('scheme', 'default')}_dhdx{g:g}.npz")
-            result["runs"].append(run_parallel_plate(g, log=log, checkpoint=checkpoint, **kwargs))
+            result["runs"].append(run_parallel_plate(g, log=log, checkpoint_dir=checkpoint_dir, **kwargs))
             save()
         result["complete"] = True
         save()
