@@ -13,6 +13,7 @@ area, so it does not move with a drift of the mean density (which V does, by -me
 
     python benchmarks/wavy_periodic.py --schemes default delta_plus --a 5e-5 1e-4 --re 1 10 50 100 230 --across 20
     python benchmarks/wavy_periodic.py --render benchmarks/studies/wavy-periodic-20-delta_plus.json
+    python benchmarks/wavy_periodic.py --render A.json B.json --convergence   # order and extrapolation
 
 JSON and markdown (``--out``.json / .md) are rewritten after every sample; the table goes to
 benchmarks/results.md at the end or when the run is stopped (marked partial).
@@ -118,6 +119,57 @@ def run_row(spec, a, re, across, t_end, samples, threads, fem, on_sample):
     return row
 
 
+def observed_order(across, values) -> float | None:
+    """The order p of V(n) = V_inf + C n^-p through three resolutions (any ratios), from the SPH
+    values alone (no reference); None where the differences change sign (not in the asymptotic
+    range) or no p in (0.1, 8) fits."""
+    (n1, n2, n3), (v1, v2, v3) = across, values
+    d12, d23 = v2 - v1, v3 - v2
+    if d12 == 0 or d23 == 0 or (d12 > 0) != (d23 > 0):
+        return None
+
+    def gap(p):   # (n1^-p - n2^-p) / (n2^-p - n3^-p) against the measured ratio
+        return (n1 ** -p - n2 ** -p) / (n2 ** -p - n3 ** -p) - d12 / d23
+
+    lo, hi = 0.1, 8.0
+    if gap(lo) * gap(hi) > 0:
+        return None
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if gap(lo) * gap(mid) > 0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def convergence_table(rows) -> str:
+    """Per (scheme, a, Re) at three or more resolutions: the order the SPH values show by
+    themselves and the Richardson extrapolation of the finest three, against the FEM."""
+    groups = {}
+    for r in rows:
+        if r.get("v_ratio") is not None and not r.get("error"):
+            groups.setdefault((r["scheme"], r["a"], r["re"]), []).append(r)
+    lines = ["| scheme | a [mm] | Re | across | V/V_cubic | SPH/FEM - 1 | order (SPH alone) | "
+             "extrapolated V/V_cubic | extrapolated/FEM - 1 | order of the FEM error |", "|" + "---|" * 10]
+    for (scheme, a, re), rs in sorted(groups.items()):
+        rs = sorted(rs, key=lambda r: r["across"])
+        if len(rs) < 3:
+            continue
+        n = [r["across"] for r in rs[-3:]]
+        v = [r["v_ratio"] for r in rs[-3:]]
+        p = observed_order(n, v)
+        fem = rs[-1].get("fem")
+        v_inf = v[2] + (v[2] - v[1]) / ((n[2] / n[1]) ** p - 1.0) if p else None
+        errors = [r["v_ratio"] / fem - 1.0 for r in rs] if fem else []
+        p_fem = (math.log(errors[-2] / errors[-1]) / math.log(rs[-1]["across"] / rs[-2]["across"])
+                 if len(errors) >= 2 and errors[-1] * errors[-2] > 0 else None)
+        across = " / ".join(f"{r['across']:.2f}" for r in rs)
+        values = " / ".join(f"{r['v_ratio']:.4f}" for r in rs)
+        against = " / ".join(f"{e:+.2%}" for e in errors) if errors else "-"
+        extrapolated = f"{v_inf:.4f} | " + (f"{v_inf / fem - 1.0:+.2%}" if fem else "-") if p else "- | -"
+        lines.append(f"| {scheme} | {a * 1e3:g} | {re:g} | {across} | {values} | {against} | "
+                     f"{f'{p:.2f}' if p else '-'} | {extrapolated} | {f'{p_fem:.2f}' if p_fem else '-'} |")
+    return "\n".join(lines)
+
+
 def table(rows, note=""):
     lines = ["One periodic wavelength of eq. 17 (e0 = 0.75 mm, L = 1 mm), body force f = 12 nu^2 Re / e0^3 from rest; "
              "V = q / e0, V_cubic = f e0^2 / (12 nu). drift: change of V over the last fifth of the run.", "",
@@ -163,6 +215,8 @@ def main(argv=None) -> int:
     p.add_argument("--render", nargs="+", default=None, metavar="JSON",
                    help="print (with --title: record) one table of these outputs' rows, compared with --fem")
     p.add_argument("--title", default=None)
+    p.add_argument("--convergence", action="store_true",
+                   help="with --render: also the order and the extrapolation of each (scheme, a, Re) at 3+ resolutions")
     args = p.parse_args(argv)
     fem = fem_lookup(args.fem)
     if args.render:
@@ -171,6 +225,10 @@ def main(argv=None) -> int:
             r["fem"] = fem.get((round(r["a"] * 1e6), round(float(r["re"]), 6)))
             r["fem_error"] = r["v_ratio"] / r["fem"] - 1.0 if r["fem"] else None
         body = table(rows)
+        if args.convergence:
+            body += ("\n\nConvergence: the order p of V(n) = V_inf + C n^-p (n particles across) that the "
+                     "finest three resolutions give by themselves, the extrapolated V_inf, and the order "
+                     "of the SPH error against the FEM between the finest two.\n\n" + convergence_table(rows))
         print(body)
         if args.title and not args.no_record:
             append_results(args.title, body)

@@ -82,3 +82,19 @@ def test_the_cost_table_runs_each_spec_on_its_lists():
     rows = [line.split("|")[1:3] for line in body.splitlines() if line.startswith("| ") and "---" not in line][1:]
     assert [(s.strip(), lists.strip()) for s, lists in rows] == [
         ("default", "half"), ("delta_plus", "half"), ("delta_plus", "full")]
+
+
+def test_the_convergence_order_and_extrapolation_from_three_resolutions():
+    """On V(n) = V_inf + C n^-p with uneven resolution ratios the order comes back from the SPH
+    values alone and the extrapolation is V_inf; differences that change sign give no order."""
+    across = [20.25, 30.0, 39.75]
+    for p, c in ((2.0, -3.0), (1.3, 0.5), (3.5, -40.0)):
+        values = [0.61 + c * n ** -p for n in across]
+        assert wavy_periodic.observed_order(across, values) == pytest.approx(p, rel=1e-6)
+    assert wavy_periodic.observed_order(across, [0.5, 0.6, 0.55]) is None
+    rows = [{"scheme": "delta_plus", "a": 1e-4, "re": 100, "across": n, "v_ratio": 0.61 - 30.0 * n ** -2.0,
+             "fem": 0.6, "error": ""} for n in across]
+    line = wavy_periodic.convergence_table(rows).splitlines()[-1]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[6] == "2.00" and cells[7] == "0.6100" and cells[8] == f"{0.61 / 0.6 - 1:+.2%}"
+    assert len(wavy_periodic.convergence_table(rows[:2]).splitlines()) == 2   # two resolutions: no row
