@@ -10,6 +10,10 @@ benchmarks/results.md, the JSON of every run to benchmarks/validation/.
     python benchmarks/open_boundaries.py --skip-channels --gradients 0.001 0.01
     python benchmarks/open_boundaries.py --skip-channels --gradients 0.5 --fine-limit 0.5 \
         --scheme delta_plus --threads 1 --checkpoint-dir runs/pp05   # hours: rerun to continue
+
+Ctrl-C, or SIGTERM (``kill``; a job started with ``&`` has SIGINT ignored), stops a parallel-plate
+run after the sample under way, with its checkpoint written; the table of what ran is recorded
+as on any stop, and the exit code is 130.
 """
 
 from __future__ import annotations
@@ -29,6 +33,17 @@ PAPER_GRADIENTS = (0.0005, 0.001, 0.005, 0.01, 0.05, 0.1, 0.5)
 
 
 def main(argv=None) -> int:
+    from warpsph.runner.interrupt import sigterm_as_ctrl_c
+
+    with sigterm_as_ctrl_c():
+        try:
+            return _main(argv)
+        except KeyboardInterrupt as exc:   # in the channel runs: nothing to keep but the JSON they wrote
+            print(f"open_boundaries.py: stopped ({exc or 'Ctrl-C'})", file=sys.stderr)
+            return 130
+
+
+def _main(argv=None) -> int:
     import warpsph  # noqa: F401
     from warpsph.analysis.open_validation import format_parallel_plate, validate_open_channel, validate_parallel_plate
 
@@ -53,7 +68,7 @@ def main(argv=None) -> int:
                         "(e.g. after a run was stopped part-way)")
     args = p.parse_args(argv)
     out = json_folder(not args.no_record or args.report_only)
-    sections = []
+    sections, interrupted = [], False
     if not args.skip_channels:
         lines = ["| case | across | t = 0.0225 | t = 0.045 | t = 0.1125 | steady | steps | wall s |",
                  "|---|---|---|---|---|---|---|---|"]
@@ -85,9 +100,10 @@ def main(argv=None) -> int:
                 r = validate_parallel_plate(gradients, n_across=across, json_path=path, scheme=args.scheme,
                                             threads=args.threads, max_time=args.end_time,
                                             checkpoint_dir=args.checkpoint_dir)
-        except Exception as exc:  # keep what ran: the JSON holds the finished runs and the error
+        except (Exception, KeyboardInterrupt) as exc:  # keep what ran: the JSON holds the finished runs
             r = json.loads(path.read_text())
             r.setdefault("error", f"{type(exc).__name__}: {exc}")
+            interrupted = isinstance(exc, KeyboardInterrupt)
         table = format_parallel_plate(r)
         if r.get("error"):
             table += f"\nstopped: {r['error']}"
@@ -99,10 +115,12 @@ def main(argv=None) -> int:
         sections.append(f"Parallel plates, 5 mm x 1 mm, {across} across ({label}), scheme {args.scheme}, "
                         f"body force g dh/dx, no prescribed flow rate; start-up: the mean velocity at x = L/2 "
                         f"against the start-up series' at t = 0.1 s:\n\n```\n{table}\n```")
+        if interrupted:
+            break
     if not args.no_record:
         append_results("Open boundaries: Couette/Poiseuille with entry/exit layers, parallel-plate cubic law",
                        "\n\n".join(sections))
-    return 0
+    return 130 if interrupted else 0
 
 
 if __name__ == "__main__":

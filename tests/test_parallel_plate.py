@@ -139,3 +139,36 @@ def test_parallel_plate_continues_from_its_checkpoint(tmp_path):
         assert again[key] == continued[key], key
     with pytest.raises(ParameterError, match="another run .*gradient"):
         run_parallel_plate(0.002, max_time=0.03, checkpoint=ckpt, **common)
+
+
+def test_ctrl_c_stops_a_parallel_plate_run_after_its_sample_with_a_checkpoint(tmp_path, monkeypatch):
+    """Ctrl-C during a checkpointed run: the sample under way finishes, its checkpoint is written
+    and KeyboardInterrupt names the step; the rerun continues from there to the same history as a
+    run straight through."""
+    import os
+    import signal
+
+    from warpsph.analysis import open_validation
+    from warpsph.analysis.open_validation import run_parallel_plate
+
+    common = dict(n_across=N, length=2.0e-3, threads=1, log=None, startup_time=None, max_time=0.02)
+    straight = run_parallel_plate(0.001, **common)
+    calls = {"n": 0}
+    measure = open_validation.mean_velocity
+
+    def mean_velocity_then_ctrl_c(*args):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            os.kill(os.getpid(), signal.SIGINT)   # arrives while the third sample is being taken
+        return measure(*args)
+
+    monkeypatch.setattr(open_validation, "mean_velocity", mean_velocity_then_ctrl_c)
+    ckpt = tmp_path / "pp.npz"
+    with pytest.raises(KeyboardInterrupt, match=r"stopped at t = .*, step \d+; .*pp.npz continues it"):
+        run_parallel_plate(0.001, checkpoint=ckpt, checkpoint_interval=1e9, **common)
+    monkeypatch.setattr(open_validation, "mean_velocity", measure)
+    continued = run_parallel_plate(0.001, checkpoint=ckpt, **common)
+    assert len(continued["resumed_at"]) == 1 and continued["resumed_at"][0]["steps"] > 0
+    assert continued["mean_velocity_history"][:3] == straight["mean_velocity_history"][:3]
+    assert continued["mean_velocity_history"] == straight["mean_velocity_history"]
+    assert continued["steps"] == straight["steps"]

@@ -32,6 +32,7 @@ from ..io.checkpoint import load_checkpoint, save_checkpoint
 from ..runner.flow_monitor import port_mass_fluxes  # noqa: F401  (this module's name for it)
 
 from ..runner.estimate import calibrate
+from ..runner.interrupt import DeferredInterrupt
 from ..simulation import Simulation
 from .validation import recorded, validate_channel
 
@@ -220,24 +221,30 @@ def run_parallel_plate(gradient: float, n_across: int = 40, length: float = 5.0e
         history = run["mean_velocity_history"]
         finished = bool(history) and (detector.steady or sim.time >= max_time * (1 - 1e-12))
         u_mean = history[-1][1] if finished else None     # a checkpoint of a run that had ended
-        while not finished:
-            t_next = min(t_next + interval, max_time)
-            if check_startup and sim.time < startup_time < t_next:
-                t_next = startup_time  # the check's own sample
-            sim.advance_to(t_next)
-            u_mean = mean_velocity(sim, probe_x, aperture, n_across)
-            if check_startup and t_next == startup_time:
-                run["startup"] = startup_check(u_mean, sim.time, force, nu, aperture, n_across)
-            f = port_mass_fluxes(sim)
-            fluxes.append((sim.time, f["inlet"], f["outlet"]))
-            counts = _counts(sim)
-            run["particle_counts"].append(counts)
-            run["mean_velocity_history"].append((sim.time, u_mean))
-            finished = detector.update(sim.time, u_mean) or sim.time >= max_time * (1 - 1e-12)
-            if not finished and checkpoint is not None and time.perf_counter() - last_save >= checkpoint_interval:
-                _save_progress(checkpoint, sim, run, detector, fluxes, identity,
-                               earlier_wall + time.perf_counter() - start)
-                last_save = time.perf_counter()
+        with DeferredInterrupt() as interrupt:
+            while not finished:
+                t_next = min(t_next + interval, max_time)
+                if check_startup and sim.time < startup_time < t_next:
+                    t_next = startup_time  # the check's own sample
+                sim.advance_to(t_next)
+                u_mean = mean_velocity(sim, probe_x, aperture, n_across)
+                if check_startup and t_next == startup_time:
+                    run["startup"] = startup_check(u_mean, sim.time, force, nu, aperture, n_across)
+                f = port_mass_fluxes(sim)
+                fluxes.append((sim.time, f["inlet"], f["outlet"]))
+                counts = _counts(sim)
+                run["particle_counts"].append(counts)
+                run["mean_velocity_history"].append((sim.time, u_mean))
+                finished = detector.update(sim.time, u_mean) or sim.time >= max_time * (1 - 1e-12)
+                stop = interrupt.requested and not finished
+                if not finished and checkpoint is not None and (
+                        stop or time.perf_counter() - last_save >= checkpoint_interval):
+                    _save_progress(checkpoint, sim, run, detector, fluxes, identity,
+                                   earlier_wall + time.perf_counter() - start)
+                    last_save = time.perf_counter()
+                if stop:   # Ctrl-C (or SIGTERM where read as it): after a whole sample, with its checkpoint
+                    raise KeyboardInterrupt(f"stopped at t = {sim.time:.4g} s, step {sim.steps}"
+                                            + (f"; {checkpoint} continues it" if checkpoint is not None else ""))
         run["steady_time_s"] = detector.steady_time
         run["steady"] = detector.steady
         run["last_relative_change"] = detector.last_change if math.isfinite(detector.last_change) else None
