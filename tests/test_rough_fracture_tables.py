@@ -251,3 +251,14 @@ def test_the_study_command_refuses_an_unknown_scheme_or_kernel_in_one_line(optio
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and option in err and "'nope'" in err
     assert not (tmp_path / "out").exists()
+
+
+def test_render_shows_the_rows_of_the_sigmas_and_seeds_asked_for(capsys):
+    from warpsph.analysis import rough_fracture_study as study
+
+    assert study.main(["--render", str(TABLES), "--sigma", "0.3", "--seeds", "2"]) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| 0.")]
+    assert rows and all(line.startswith("| 0.3 | 2 |") for line in rows)
+    assert study.main(["--render", str(TABLES)]) == 0
+    everything = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| 0.")]
+    assert {line[:10] for line in everything} >= {"| 0.1 | 1 ", "| 0.2 | 2 ", "| 0.3 | 2 "}

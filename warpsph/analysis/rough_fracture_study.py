@@ -308,7 +308,8 @@ def main(argv=None) -> int:
     p.add_argument("--max-windows", type=float, default=DEFAULTS["max_windows"],
                    help="a point stops unsteady after this many windows <e>^2 / (pi^2 nu)")
     p.add_argument("--resume", action="store_true", help="keep the steady rows already in OUT and run the rest")
-    p.add_argument("--render", metavar="JSON", help="print the tables of a study's rows (JSON) as Markdown and stop")
+    p.add_argument("--render", metavar="JSON", help="print the tables of a study's rows (JSON) as Markdown and stop "
+                                                    "(those of --sigma and --seeds)")
     p.add_argument("--quick", action="store_true", help="a small smoke run (0.4 mm patch, <e> = 0.1 mm, Re 0.1 and 1 "
                                                        "at 6 across, Re 0.1 at 8)")
     args = p.parse_args(argv)
@@ -321,7 +322,8 @@ def main(argv=None) -> int:
     if args.render:
         import json
 
-        rows = json.loads(Path(args.render).read_text())["rows"]
+        rows = [r for r in json.loads(Path(args.render).read_text())["rows"]
+                if r["relative_std"] in args.sigma and r["seed"] in args.seeds]   # all by default
         # the fits from the rows, so that a JSON written before a column was added renders it
         print(markdown_tables(tables(rows)))
         return 0
