@@ -262,3 +262,22 @@ def test_render_shows_the_rows_of_the_sigmas_and_seeds_asked_for(capsys):
     assert study.main(["--render", str(TABLES)]) == 0
     everything = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| 0.")]
     assert {line[:10] for line in everything} >= {"| 0.1 | 1 ", "| 0.2 | 2 ", "| 0.3 | 2 "}
+
+
+def test_a_point_continued_to_a_lower_re_sizes_its_sound_speed_for_the_scaled_pressure():
+    """Continued from a state at a higher Re, the velocity of the sound speed is at least
+    sqrt(max |p| / rho0) of the state's pressure scaled to the new force, so that the density
+    deviates by no more than the design's; going up, the speed's own margin still rules."""
+    from warpsph.analysis import rough_fracture_study as study
+
+    small = dict(relative_std=0.1, seed=1, n_across=6, length=4e-4, mean_aperture=1e-4, surface_cells=32)
+    rho0, c0 = 1000.0, 0.6
+    start = {"body_force": 2.0, "re_sph": 8.0, "speed_max": 0.05, "bulk_modulus": rho0 * c0**2, "density": rho0,
+             "drho": np.array([0.5, -30.0, 2.0])}                # |p| up to 10.8 Pa at the start's force
+    case, _ = study._case(dict(small, reynolds=2.0), start)
+    p_scaled = c0**2 * 30.0 * (2.0 / 8.0)
+    assert case.params.scales.velocity == pytest.approx(np.sqrt(p_scaled / rho0))
+    assert case.params.scales.velocity > study.SPEED_MARGIN * 0.05 * 2.0 / 8.0
+    assert rho0 * p_scaled / case.params.bulk_modulus <= case.params.numerics.density_variation * rho0 * (1 + 1e-9)
+    up, _ = study._case(dict(small, reynolds=16.0), dict(start, drho=np.array([0.1])))
+    assert up.params.scales.velocity == pytest.approx(study.SPEED_MARGIN * 0.05 * 2.0)

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import schemes
+from .. import exact, schemes
 from ..cases import rough_fracture
 from ..errors import CapacityError, InstabilityError
 from ..io.files import atomic_path, write_json_atomic
@@ -101,8 +101,19 @@ def _case(point: dict, start: dict | None, earlier: list[dict] | None = None):
         return rough_fracture(body_force=force, initial_flow="reynolds", expected_flow_ratio=ratio,
                               velocity_scale=speed, **kwargs), p
     force = start["body_force"] * p["reynolds"] / start["re_sph"]
-    speed = SPEED_MARGIN * start["speed_max"] * force / start["body_force"]
+    speed = max(SPEED_MARGIN * start["speed_max"] * force / start["body_force"], pressure_speed(start, force))
     return rough_fracture(body_force=force, velocity_scale=speed, **kwargs), p
+
+
+def pressure_speed(start: dict, force: float) -> float:
+    """The speed V [m/s] whose sound speed (c0^2 = V^2 / delta) holds the pressure of ``start``,
+    scaled to ``force`` as :func:`take_state` scales it, within the density variation delta:
+    V^2 = max |p| / rho0. Going down in Re the speed falls with the force but that pressure only
+    as fast, so a sound speed from the speed alone lets the density deviate by the ratio (a
+    point continued from Re 8.7 to 2.6 failed the 5 % guard at its 107th step)."""
+    rho0 = start.get("density", exact.RHO_WATER)      # states saved before it was kept: the study's water
+    p_max = start["bulk_modulus"] / rho0 * float(np.max(np.abs(start["drho"]))) * force / start["body_force"]
+    return math.sqrt(p_max / rho0)
 
 
 def take_state(sim, start: dict) -> None:
@@ -168,6 +179,7 @@ def study_point(point: dict, start: dict | None = None, threads: int | None = No
         v = s.v.numpy()
         state = {"x": s.x.numpy().copy(), "v": v.copy(), "drho": s.drho.numpy().copy(), "point": dict(point),
                  "body_force": force, "bulk_modulus": sim.params.bulk_modulus, "re_sph": q / nu,
+                 "density": sim.params.fluid.density,
                  "speed_max": float(np.linalg.norm(v[s.kind.numpy() == 0], axis=1).max())}
         return row, state
     finally:
