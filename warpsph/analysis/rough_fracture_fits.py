@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .rough_fracture_states import fracture_key
+from .rough_fracture_states import fracture_key, scheme_of
 
 #: the non-linear share of -grad p whose Re the study reports
 NONLINEAR_SHARE = 0.1
@@ -73,8 +73,7 @@ def convergence(rows: list[dict]) -> list[dict]:
     by = {}
     for r in rows:
         if not r.get("error"):
-            sigma, seed, _, scheme = fracture_key(r)
-            by.setdefault((sigma, seed, r["reynolds_target"], scheme), []).append(r)
+            by.setdefault((r["relative_std"], r["seed"], r["reynolds_target"], scheme_of(r)), []).append(r)
     for key, rs in sorted(by.items()):
         rs = sorted(rs, key=lambda r: r["n_across"])
         for a, b in zip(rs, rs[1:]):

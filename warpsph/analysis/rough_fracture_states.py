@@ -17,10 +17,15 @@ DEFAULT_ACROSS = 10
 DEFAULT_SCHEME = "default"
 
 
+def scheme_of(p: dict) -> str:
+    """The scheme of a point, row, fit or resolution pair (DEFAULT_SCHEME where it does not say)."""
+    return p.get("scheme") or DEFAULT_SCHEME
+
+
 def fracture_key(p: dict) -> tuple:
     """(sigma_e / <e>, seed, particles across, scheme): one fracture at one resolution, run with
     one scheme. A state or a fit is never shared between schemes."""
-    return (p["relative_std"], p["seed"], p.get("n_across", DEFAULT_ACROSS), p.get("scheme") or DEFAULT_SCHEME)
+    return (p["relative_std"], p["seed"], p.get("n_across", DEFAULT_ACROSS), scheme_of(p))
 
 
 #: the folder (under the study's) of each fracture's last steady state

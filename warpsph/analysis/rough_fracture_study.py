@@ -44,7 +44,7 @@ from ..simulation import Simulation
 from .flow3d import flow_rate, neighbour_counts, run_to_steady
 from .rough_fracture_fits import convergence, forchheimer
 from .rough_fracture_states import (DEFAULT_ACROSS, DEFAULT_SCHEME, fracture_key, load_state, save_state,
-                                    state_path)
+                                    scheme_of, state_path)
 
 DEFAULTS = {"hurst": 0.8, "mean_aperture": 2.0e-4, "length": 0.8e-3, "n_across": DEFAULT_ACROSS,
             "rel_tol": 1.0e-3, "max_windows": 20.0, "surface_cells": 128, "scheme": DEFAULT_SCHEME}
@@ -209,7 +209,7 @@ def markdown_tables(result: dict) -> str:
     lines = ["| sigma/<e> | seed | across | scheme | particles | Re target | Re | e_h/<e> SPH | Reynolds eq. | ZB | "
              "q / q_Reynolds | steady | steps | wall s |", "|" + "---|" * 14]
     for r in sorted(result["rows"], key=lambda r: (fracture_key(r), r["reynolds_target"])):
-        scheme = fracture_key(r)[3]
+        scheme = scheme_of(r)
         if r.get("error"):
             lines.append(f"| {r['relative_std']:g} | {r['seed']} | {r['n_across']} | {scheme} | | "
                          f"{r['reynolds_target']:g} | {r['error']} | | | | | | | |")
@@ -223,14 +223,14 @@ def markdown_tables(result: dict) -> str:
     for f in result["forchheimer"]:
         measured = f.get("re_nonlinear_10pct_measured")
         measured = f"{measured:.3g}" if measured is not None else f"> {f['re_range'][1]:.3g}"
-        lines.append(f"| {f['relative_std']:g} | {f['seed']} | {f['n_across']} | {fracture_key(f)[3]} | {f['points']} | "
+        lines.append(f"| {f['relative_std']:g} | {f['seed']} | {f['n_across']} | {scheme_of(f)} | {f['points']} | "
                      f"{f['re_range'][0]:.3g}-{f['re_range'][1]:.3g} | {f['e_h_linear_over_mean']:.4f} | "
                      f"{f['re_nonlinear_10pct']:.3g} | {f['extrapolated']} | {measured} |")
     lines += ["", "| sigma/<e> | seed | Re target | scheme | across | particles (fine) | e_h change |",
               "|" + "---|" * 7]
     for c in result["convergence"]:
         lines.append(f"| {c['relative_std']:g} | {c['seed']} | {c['reynolds_target']:g} | "
-                     f"{c.get('scheme') or DEFAULT_SCHEME} | {c['coarse']} -> "
+                     f"{scheme_of(c)} | {c['coarse']} -> "
                      f"{c['fine']} | {c['particles_fine']} | {c['e_h_change']:+.2%} |")
     return "\n".join(lines)
 

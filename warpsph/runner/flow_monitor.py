@@ -119,14 +119,14 @@ class SectionFlowMonitor(Monitor):
 
     Per sample: the flow rate through every section from the particles in a slab
     2 ``slab_half_thickness`` dx thick, or twice the section's own ``half_thickness`` [m]
-    (:func:`slab_flow_rate`), averaged over the frame interval (taken after every ``every`` steps as well as at the frame: a slab holds a few rows
-    of particles, and a row entering or leaving it moves one reading by ~25 %, so that frame
-    snapshots alone scattered an intersection's balance by +-1 % over 20 samples), and from
-    the interpolated
-    velocity (:func:`section_flow_rate`, reported as ``sections_interpolated``), the pressure
-    fits (:func:`pressure_fits`), the layer flux of each port (:func:`port_mass_fluxes` / rho0,
-    averaged over the frame interval like the slabs),
-    the mass crossed per port, the fluid's count, mass and volume.
+    (:func:`slab_flow_rate`), averaged over the frame interval (taken after every ``every`` steps
+    as well as at the frame: a slab holds a few rows of particles, and a row entering or leaving
+    it moves one reading by ~25 %, so that frame snapshots alone scattered an intersection's
+    balance by +-1 % over 20 samples), and from the interpolated velocity
+    (:func:`section_flow_rate`, reported as ``sections_interpolated``), the pressure fits
+    (:func:`pressure_fits`), the layer flux of each port (:func:`port_mass_fluxes` / rho0,
+    averaged over the frame interval like the slabs), the mass crossed per port, the fluid's
+    count, mass and volume.
 
     Steady: once the run is past half its end time, every section's flow rate averaged over the
     last max(3, samples/6) samples differs by less than ``steady_tol`` times the mean section
